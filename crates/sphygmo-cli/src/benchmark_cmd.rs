@@ -28,7 +28,7 @@
 //! and time per cycle.
 
 use crate::import_cmd::load_openbf;
-use crate::output::{ensure_dir, write_atomic};
+use crate::output::{command_line, InputRecord, OutputSet};
 use crate::plot::{line_plot, Panel, Series};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
@@ -431,14 +431,17 @@ fn boileau(args: BoileauArgs) -> Result<ExitCode> {
             args.data.display()
         );
     }
-    if let Some(dir) = &args.out {
-        ensure_dir(dir)?;
-    }
+    let mut out = args.out.as_deref().map(OutputSet::prepare).transpose()?;
+    let mut inputs = Vec::new();
+    let mut not_periodic = 0;
     let mut rows = Vec::new();
     let mut notes = String::new();
     for spec in CASES.iter().filter(|c| args.case == Case::All || c.key == format!("{:?}", args.case).to_lowercase()) {
         let folder = args.data.join(spec.folder);
         let (imported, net) = load_openbf(&folder.join(spec.yaml), None)?;
+        if out.is_some() {
+            inputs.push(InputRecord::file("openBF configuration", &folder.join(spec.yaml))?);
+        }
         let net = match args.walls {
             Walls::Paper => {
                 let (net, note) = with_paper_walls(net, spec.paper_walls)?;
@@ -465,6 +468,7 @@ fn boileau(args: BoileauArgs) -> Result<ExitCode> {
             })
             .collect();
         let (result, wall) = run_network(&net, options, &probes)?;
+        not_periodic += usize::from(!result.converged);
         let n = result.recording.time_s.len();
         let _ = writeln!(
             notes,
@@ -514,7 +518,8 @@ fn boileau(args: BoileauArgs) -> Result<ExitCode> {
             for (m, measure) in MEASURES.iter().enumerate() {
                 rows.push(Row { case: spec.key, site, measure, sphygmo: e_ours[m], fv: e_fv[m] });
             }
-            if let Some(dir) = &args.out {
+            if let Some(set) = out.as_mut() {
+                let dir = set.staging_dir().to_path_buf();
                 let t = result.recording.time_s.clone();
                 let series = |f: &dyn Fn(&Cycle) -> Vec<f64>| {
                     // sphygmo drawn last, on top: where it and FV agree to the line width, FV is under it.
@@ -524,8 +529,8 @@ fn boileau(args: BoileauArgs) -> Result<ExitCode> {
                         Series::line("sphygmo", t.clone(), f(&ours)),
                     ]
                 };
-                line_plot(
-                    &dir.join(format!("{}_{}", spec.key, site.replace(' ', "_"))),
+                let files = line_plot(
+                    &dir.join(format!("{}_{}", spec.key, crate::output::column_prefix(site))),
                     &format!("Boileau 2015 {}: {site}", spec.key),
                     "time in the cycle (s)",
                     &[
@@ -533,6 +538,7 @@ fn boileau(args: BoileauArgs) -> Result<ExitCode> {
                         Panel::new("flow (ml/s)", series(&|c| c.q.clone())),
                     ],
                 )?;
+                set.staged_plot(&files);
             }
         }
     }
@@ -564,8 +570,16 @@ fn boileau(args: BoileauArgs) -> Result<ExitCode> {
         }
         println!("{} of {} measures no worse than FV + 1 percentage point", rows.len() - failing, rows.len());
     }
-    if let Some(dir) = &args.out {
-        write_atomic(&dir.join("errors.json"), json_text.as_bytes())?;
+    if let Some(mut set) = out {
+        set.write("errors.json", json_text.as_bytes())?;
+        set.commit(&command_line(), &inputs)?;
+    }
+    if not_periodic > 0 {
+        eprintln!(
+            "error: {not_periodic} case(s) did not reach their periodic state: their errors are not the benchmark's \
+             (raise --max-cycles or loosen --tolerance)"
+        );
+        return Ok(ExitCode::from(crate::simulate_cmd::EXIT_NOT_CONVERGED));
     }
     Ok(ExitCode::SUCCESS)
 }

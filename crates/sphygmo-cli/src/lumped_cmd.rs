@@ -2,7 +2,7 @@
 //! then optionally on in time with steps of the peripheral resistance and the baroreflex of Section 2.5.
 
 use crate::network_cmd::NetworkArg;
-use crate::output::{ensure_dir, write_atomic};
+use crate::output::{command_line, InputRecord, OutputSet};
 use crate::plot::{line_plot, Panel, Series};
 use crate::simulate_cmd::parameters_from;
 use anyhow::{bail, Context, Result};
@@ -53,6 +53,10 @@ pub struct LumpedArgs {
     /// Also write PNG and SVG plots of the steady beat and the transient (needs --out).
     #[arg(long)]
     pub plot: bool,
+    /// Accept a steady state that was not reached within the beat limit: report and write it marked as not
+    /// converged, exit 0. Without it such a run writes nothing and exits with code 3.
+    #[arg(long)]
+    pub allow_unconverged: bool,
 }
 
 /// `-30%@10s` → factor 0.7 at 10 s.
@@ -183,6 +187,7 @@ pub fn run(args: LumpedArgs) -> Result<ExitCode> {
     }
     let net = args.network.load()?;
     let params = parameters_from(&net, &args.set)?;
+    let mut out = args.out.as_deref().map(OutputSet::prepare).transpose()?;
     let mut model = match args.reduced_edv {
         Some(edv) => LumpedModel::reduced(&net, &params, edv).context("--reduced-edv")?,
         None => LumpedModel::new(&net, &params)?,
@@ -198,6 +203,17 @@ pub fn run(args: LumpedArgs) -> Result<ExitCode> {
     let steady = model.run_to_steady_state(&opts).context("the lumped model stopped")?;
     let wall = started.elapsed().as_secs_f64();
     print!("{}", steady_text(&model, &steady, wall));
+    if let Some(what) = steady.implausibility() {
+        bail!("the lumped model's steady state is physically implausible: {what}; nothing was written");
+    }
+    if !steady.converged && !args.allow_unconverged {
+        eprintln!(
+            "error: no periodic steady state after {} beats (last beat-to-beat change {:.2e} of pulse pressure). \
+             Nothing was written; pass --allow-unconverged to keep this beat (marked as not converged)",
+            steady.beats, steady.last_change
+        );
+        return Ok(ExitCode::from(crate::simulate_cmd::EXIT_NOT_CONVERGED));
+    }
 
     let mut transient = Vec::new();
     if let Some(d) = duration {
@@ -238,15 +254,13 @@ pub fn run(args: LumpedArgs) -> Result<ExitCode> {
             .context("the lumped model stopped")?;
     }
 
-    if let Some(dir) = &args.out {
-        ensure_dir(dir)?;
-        write_atomic(&dir.join("steady_beat.csv"), beat_csv(&steady).as_bytes())?;
-        println!("wrote {}", dir.join("steady_beat.csv").display());
+    if let Some(mut set) = out.take() {
+        set.write("steady_beat.csv", beat_csv(&steady).as_bytes())?;
         if !transient.is_empty() {
-            write_atomic(&dir.join("transient.csv"), transient_csv(&transient).as_bytes())?;
-            println!("wrote {}", dir.join("transient.csv").display());
+            set.write("transient.csv", transient_csv(&transient).as_bytes())?;
         }
         if args.plot {
+            let dir = set.staging_dir().to_path_buf();
             let b = &steady.beat;
             let [png, svg] = line_plot(
                 &dir.join("steady_beat"),
@@ -271,7 +285,7 @@ pub fn run(args: LumpedArgs) -> Result<ExitCode> {
                     ),
                 ],
             )?;
-            println!("wrote {} and {}", png.display(), svg.display());
+            set.staged_plot(&[png, svg]);
             if !transient.is_empty() {
                 let t: Vec<f64> = transient.iter().map(|b| b.start_s).collect();
                 let col = |f: fn(&BeatSummary) -> f64| transient.iter().map(f).collect::<Vec<f64>>();
@@ -292,9 +306,14 @@ pub fn run(args: LumpedArgs) -> Result<ExitCode> {
                         Panel::new("SVR (PRU)", vec![Series::line("SVR", t, col(|b| b.svr_pru))]),
                     ],
                 )?;
-                println!("wrote {} and {}", png.display(), svg.display());
+                set.staged_plot(&[png, svg]);
             }
         }
+        let dir = set.dir().to_path_buf();
+        let written = set.commit(&command_line(), &[InputRecord::network(args.network.network.as_deref())?])?;
+        let names: Vec<String> =
+            written.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().into()).collect();
+        println!("wrote into {}: {} and {}", dir.display(), names.join(", "), crate::output::MANIFEST);
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -35,7 +35,296 @@ pub fn ensure_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create output directory {}", dir.display()))
 }
 
-/// A site or probe name as a column-name prefix: spaces become underscores.
+/// A site or probe name as a column-name prefix: whitespace and anything a CSV reader or a shell could
+/// misread (commas, quotes, semicolons, control characters, non-ASCII) become underscores, so a header is always
+/// one plain comma-separated line. Two names that map to the same prefix are caught by [`unique_prefixes`].
 pub fn column_prefix(name: &str) -> String {
-    name.trim().replace(char::is_whitespace, "_")
+    let mapped: String = name
+        .trim()
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.') { c } else { '_' })
+        .collect();
+    if mapped.is_empty() {
+        "_".to_string()
+    } else {
+        mapped
+    }
+}
+
+/// The column prefixes of `names`, refused if two of them coincide (e.g. "l carotid" and "l,carotid").
+pub fn unique_prefixes<'a>(names: impl IntoIterator<Item = &'a str>) -> Result<Vec<String>> {
+    let mut seen: std::collections::HashMap<String, &str> = std::collections::HashMap::new();
+    let mut out = Vec::new();
+    for name in names {
+        let prefix = column_prefix(name);
+        if let Some(other) = seen.insert(prefix.clone(), name) {
+            anyhow::bail!(
+                "the sites or probes \"{other}\" and \"{name}\" would both be written as columns `{prefix}_…`: \
+                 rename one (column names keep letters, digits, `_`, `-` and `.`)"
+            );
+        }
+        out.push(prefix);
+    }
+    Ok(out)
+}
+
+/// SHA-256 of `bytes`, as lowercase hex: the content hash of the manifest's inputs and outputs.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The name of the manifest every output folder carries.
+pub const MANIFEST: &str = "manifest.json";
+
+/// An input a command read, for the manifest: its path as given and the SHA-256 of its content.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct InputRecord {
+    pub what: String,
+    pub path: String,
+    pub sha256: String,
+}
+
+impl InputRecord {
+    /// An input file, hashed.
+    pub fn file(what: &str, path: &Path) -> Result<InputRecord> {
+        let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+        Ok(InputRecord { what: what.into(), path: path.display().to_string(), sha256: sha256_hex(&bytes) })
+    }
+
+    /// The network description: its file, or the embedded standard case.
+    pub fn network(path: Option<&Path>) -> Result<InputRecord> {
+        match path {
+            Some(p) => InputRecord::file("network", p),
+            None => Ok(InputRecord::text("network", "(embedded standard case)", sphygmo::network::STANDARD_CASE_TOML)),
+        }
+    }
+
+    /// An input that is not a file (the embedded standard case, a description built in memory): its text hashed.
+    pub fn text(what: &str, label: &str, text: &str) -> InputRecord {
+        InputRecord { what: what.into(), path: label.into(), sha256: sha256_hex(text.as_bytes()) }
+    }
+}
+
+/// A set of output files that appears as a whole or not at all. Files are written into a hidden staging folder
+/// inside the output folder (so the final renames stay on one file system); [`OutputSet::commit`] moves them into
+/// place only once every file, plots included, has been written, then records them in the folder's manifest.
+/// Dropped without a commit (an error, a failed run), the staging folder is removed and the folder keeps what it
+/// had before.
+///
+/// The renames of a commit are not one atomic operation: a crash in the middle of them can leave a mixture of
+/// old and new files, which the manifest (written last, with each file's hash) lets a reader recognise.
+pub struct OutputSet {
+    dir: PathBuf,
+    staging: PathBuf,
+    files: Vec<String>,
+    /// The folder did not exist before: an uncommitted set removes it again if it is still empty.
+    created: bool,
+    committed: bool,
+}
+
+impl OutputSet {
+    /// Check that `dir` can take output (creating it if needed), before any work is done: a path that is a file,
+    /// a folder that cannot be created or written, are errors now rather than after a long run.
+    pub fn prepare(dir: &Path) -> Result<OutputSet> {
+        if dir.exists() && !dir.is_dir() {
+            anyhow::bail!("--out {} is a file, not a folder", dir.display());
+        }
+        let created = !dir.exists();
+        ensure_dir(dir)?;
+        let staging = dir.join(format!(".sphygmo-staging-{}", std::process::id()));
+        if staging.exists() {
+            let _ = std::fs::remove_dir_all(&staging);
+        }
+        std::fs::create_dir(&staging)
+            .with_context(|| format!("cannot write into the output folder {}", dir.display()))?;
+        Ok(OutputSet { dir: dir.to_path_buf(), staging, files: Vec::new(), created, committed: false })
+    }
+
+    /// The final folder.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// The staging folder, for writers that name their own files (plots); register what they wrote with
+    /// [`OutputSet::staged_plot`].
+    pub fn staging_dir(&self) -> &Path {
+        &self.staging
+    }
+
+    /// Where to write the file `name` now (inside the staging folder); registers it for the commit.
+    pub fn stage(&mut self, name: &str) -> PathBuf {
+        if !self.files.iter().any(|f| f == name) {
+            self.files.push(name.to_string());
+        }
+        self.staging.join(name)
+    }
+
+    /// Write the file `name` whole.
+    pub fn write(&mut self, name: &str, bytes: &[u8]) -> Result<()> {
+        let path = self.stage(name);
+        std::fs::write(&path, bytes).with_context(|| format!("cannot write {}", self.dir.join(name).display()))
+    }
+
+    /// The files a plot wrote (full staged paths), registered for the commit.
+    pub fn staged_plot(&mut self, files: &[PathBuf]) {
+        for f in files {
+            if let Some(name) = f.file_name() {
+                let name = name.to_string_lossy().into_owned();
+                if !self.files.contains(&name) {
+                    self.files.push(name);
+                }
+            }
+        }
+    }
+
+    /// Move every staged file into place, then record them (with `inputs` and the command line) in the folder's
+    /// manifest. Returns the final paths.
+    pub fn commit(mut self, command: &str, inputs: &[InputRecord]) -> Result<Vec<PathBuf>> {
+        let mut hashes = Vec::new();
+        for name in &self.files {
+            let staged = self.staging.join(name);
+            let bytes = std::fs::read(&staged).with_context(|| {
+                format!("output {} was registered but never written", self.dir.join(name).display())
+            })?;
+            hashes.push((name.clone(), bytes.len(), sha256_hex(&bytes)));
+        }
+        let mut finals = Vec::new();
+        for name in &self.files {
+            let target = self.dir.join(name);
+            std::fs::rename(self.staging.join(name), &target)
+                .with_context(|| format!("cannot move {} into place", target.display()))?;
+            finals.push(target);
+        }
+        self.committed = true;
+        update_manifest(&self.dir, command, inputs, &hashes)?;
+        Ok(finals)
+    }
+}
+
+impl Drop for OutputSet {
+    fn drop(&mut self) {
+        // On success the staging folder is empty; on failure it holds the partial set, which must not survive.
+        let _ = std::fs::remove_dir_all(&self.staging);
+        if self.created && !self.committed {
+            // Only succeeds on an empty folder: nothing of anyone else's is removed.
+            let _ = std::fs::remove_dir(&self.dir);
+        }
+    }
+}
+
+/// The command line as run, for the manifest.
+pub fn command_line() -> String {
+    std::env::args().collect::<Vec<_>>().join(" ")
+}
+
+/// Record `files` (name, bytes, SHA-256) in `dir/manifest.json`: each file's entry says which command wrote it,
+/// when, and from which inputs. Entries of other files (written by other commands into the same folder) are
+/// kept; an unreadable manifest is replaced, since it describes nothing reliably.
+pub fn update_manifest(
+    dir: &Path,
+    command: &str,
+    inputs: &[InputRecord],
+    files: &[(String, usize, String)],
+) -> Result<()> {
+    let path = dir.join(MANIFEST);
+    let mut manifest: serde_json::Value = std::fs::read_to_string(&path)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .filter(|v: &serde_json::Value| v.get("files").is_some_and(|f| f.is_object()))
+        .unwrap_or_else(|| serde_json::json!({ "format": "sphygmo-manifest/1", "files": {} }));
+    let written_at = utc_timestamp(std::time::SystemTime::now());
+    let entries = manifest["files"].as_object_mut().expect("checked above");
+    for (name, bytes, sha) in files {
+        entries.insert(
+            name.clone(),
+            serde_json::json!({
+                "written_by": format!("sphygmo {}", env!("CARGO_PKG_VERSION")),
+                "command": command,
+                "written_at": written_at,
+                "bytes": bytes,
+                "sha256": sha,
+                "inputs": inputs,
+            }),
+        );
+    }
+    let text = serde_json::to_string_pretty(&manifest)? + "\n";
+    write_atomic(&path, text.as_bytes())
+}
+
+/// `time` as an ISO 8601 UTC timestamp (seconds), without a date-time dependency.
+pub fn utc_timestamp(time: std::time::SystemTime) -> String {
+    let secs = time.duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs() as i64).unwrap_or(0);
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!("{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z", rem / 3600, rem % 3600 / 60, rem % 60)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn column_prefix_keeps_headers_plain() {
+        assert_eq!(column_prefix("aortic root"), "aortic_root");
+        assert_eq!(column_prefix("l,carotid \"x\""), "l_carotid__x_");
+        assert_eq!(column_prefix("  "), "_");
+        assert!(unique_prefixes(["a b", "a,b"]).is_err());
+        assert_eq!(unique_prefixes(["root", "radial"]).unwrap(), vec!["root", "radial"]);
+    }
+
+    #[test]
+    fn timestamps_are_civil_utc() {
+        let t = std::time::UNIX_EPOCH + std::time::Duration::from_secs(951_782_400); // 2000-02-29 00:00:00
+        assert_eq!(utc_timestamp(t), "2000-02-29T00:00:00Z");
+        let t = std::time::UNIX_EPOCH + std::time::Duration::from_secs(1_797_379_199);
+        assert_eq!(utc_timestamp(t), "2026-12-16T23:59:59Z");
+    }
+
+    #[test]
+    fn sha256_of_abc() {
+        assert_eq!(sha256_hex(b"abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+    }
+
+    #[test]
+    fn a_set_appears_whole_or_not_at_all() {
+        let dir = std::env::temp_dir().join(format!("sphygmo-outputset-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("a.csv"), "old").unwrap();
+        {
+            let mut set = OutputSet::prepare(&dir).unwrap();
+            set.write("a.csv", b"new").unwrap();
+            set.write("b.csv", b"new").unwrap();
+            // Dropped without commit: the failure case.
+        }
+        assert_eq!(std::fs::read_to_string(dir.join("a.csv")).unwrap(), "old");
+        assert!(!dir.join("b.csv").exists());
+        let mut set = OutputSet::prepare(&dir).unwrap();
+        set.write("a.csv", b"new").unwrap();
+        set.write("b.csv", b"newer").unwrap();
+        set.commit("test", &[]).unwrap();
+        assert_eq!(std::fs::read_to_string(dir.join("a.csv")).unwrap(), "new");
+        let manifest: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join(MANIFEST)).unwrap()).unwrap();
+        assert_eq!(manifest["files"]["b.csv"]["sha256"], sha256_hex(b"newer"));
+        assert_eq!(manifest["files"]["a.csv"]["bytes"], 3);
+        let leftovers: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
+            .collect();
+        assert!(leftovers.is_empty(), "staging left behind");
+        assert!(OutputSet::prepare(&dir.join("a.csv")).is_err(), "a file is not a folder");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -1,7 +1,7 @@
 //! `sphygmo simulate`: run the model to its periodic steady state and report what a physiologist reads off it.
 
 use crate::network_cmd::NetworkArg;
-use crate::output::{column_prefix, ensure_dir, write_atomic};
+use crate::output::{column_prefix, command_line, unique_prefixes, InputRecord, OutputSet};
 use crate::plot::{line_plot, Panel, Series};
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
@@ -63,7 +63,15 @@ pub struct SimulateArgs {
     /// Also write PNG and SVG plots of pressure and flow at the sites and of the left ventricle (needs --out).
     #[arg(long)]
     pub plot: bool,
+    /// Accept a run that has not reached its periodic steady state within --beats: its summary and files are
+    /// written, marked `converged: false`, and the exit code is 0. Without it such a run writes nothing and exits
+    /// with code 3.
+    #[arg(long)]
+    pub allow_unconverged: bool,
 }
+
+/// Exit code of a run that did not reach its steady state (without --allow-unconverged).
+pub const EXIT_NOT_CONVERGED: u8 = 3;
 
 /// The damping mechanisms of Section 2.2.4 and how their memory terms are computed.
 #[derive(Args, Clone)]
@@ -252,9 +260,15 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode> {
     if args.beats == 0 {
         bail!("--beats must be at least 1");
     }
+    if !(args.tolerance > 0.0 && args.tolerance < 1.0) {
+        bail!("--tolerance must lie in (0, 1) (a fraction of pulse pressure), got {}", args.tolerance);
+    }
     let (params, edv) = reduced_parameters_from(&net, &args.set, args.reduced)?;
     let probes = site_probes(&net, &args.probes)?;
+    unique_prefixes(probes.iter().map(|p| p.name.as_str()))?;
     let n_user = probes.len();
+    // The output folder is checked before the run, not after it.
+    let mut out = args.out.as_deref().map(OutputSet::prepare).transpose()?;
     // The main path's segments, recorded at their proximal ends (Figure 3.7) but not written to the CSV.
     let path = net.main_path();
     let mut all_probes = probes.clone();
@@ -308,18 +322,41 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode> {
             distance / predicted / 100.0
         );
     }
-    if let Some(dir) = &args.out {
-        ensure_dir(dir)?;
-        write_atomic(&dir.join("waveforms.csv"), waveforms_csv(&result, result.recording.period_s).as_bytes())?;
+    if !result.converged && !args.allow_unconverged {
+        report_not_converged(&result, args.tolerance);
+        return Ok(ExitCode::from(EXIT_NOT_CONVERGED));
+    }
+    if let Some(set) = out.as_mut() {
+        set.write("waveforms.csv", waveforms_csv(&result, result.recording.period_s).as_bytes())?;
         let json = serde_json::to_string_pretty(&summary_json(&params, &result, &hemo, wall))?;
-        write_atomic(&dir.join("summary.json"), (json + "\n").as_bytes())?;
-        println!("wrote {} and {}", dir.join("waveforms.csv").display(), dir.join("summary.json").display());
+        set.write("summary.json", (json + "\n").as_bytes())?;
         if args.plot {
-            let written = write_plots(dir, &net, &result, &path_traces)?;
-            println!("wrote plots: {}", written.join(", "));
+            let dir = set.staging_dir().to_path_buf();
+            let written = write_plots(&dir, &net, &result, &path_traces)?;
+            set.staged_plot(&written);
         }
     }
+    if let Some(set) = out {
+        let dir = set.dir().to_path_buf();
+        let inputs = [InputRecord::network(args.network.network.as_deref())?];
+        let written = set.commit(&command_line(), &inputs)?;
+        let names: Vec<String> =
+            written.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().into()).collect();
+        println!("wrote into {}: {} and {}", dir.display(), names.join(", "), crate::output::MANIFEST);
+    }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Report a run that did not reach its steady state: nothing is written, the exit code says so.
+fn report_not_converged(r: &RunResult, tolerance: f64) {
+    eprintln!(
+        "error: no periodic steady state after {} beats: the last beat-to-beat change of the root pressure was \
+         {:.3} % of pulse pressure, above --tolerance {:.3} %. Nothing was written. Raise --beats, loosen \
+         --tolerance, or pass --allow-unconverged to keep this beat (marked as not converged)",
+        r.beats,
+        100.0 * r.last_change,
+        100.0 * tolerance
+    );
 }
 
 /// Foot-to-foot delay from the root to each later segment on the main path: (segment id, measured s, ∫dx/c0 s,
@@ -347,12 +384,13 @@ fn path_delays(
     out
 }
 
+/// Draw the run's plots into `dir`; returns the files written.
 fn write_plots(
     dir: &std::path::Path,
     net: &Network,
     r: &RunResult,
     path_traces: &[sphygmo::solver::Trace],
-) -> Result<Vec<String>> {
+) -> Result<Vec<PathBuf>> {
     let rec = &r.recording;
     let t = &rec.time_s;
     let mut written = Vec::new();
@@ -368,7 +406,7 @@ fn write_plots(
             Panel::new("flow (ml/s)", per_site(&|tr| tr.flow_ml_s.clone())),
         ],
     )?;
-    written.extend(files.iter().map(|p| p.display().to_string()));
+    written.extend(files);
     let distances = net.path_distances(&net.main_path());
     let along: Vec<Series> = path_traces
         .iter()
@@ -381,7 +419,7 @@ fn write_plots(
         "time in the beat (s)",
         &[Panel::new("pressure (mmHg)", along)],
     )?;
-    written.extend(files.iter().map(|p| p.display().to_string()));
+    written.extend(files);
     let root = rec.traces.first().map(|tr| tr.pressure_mmhg.clone()).unwrap_or_default();
     let files = line_plot(
         &dir.join("left_ventricle"),
@@ -402,7 +440,7 @@ fn write_plots(
             ),
         ],
     )?;
-    written.extend(files.iter().map(|p| p.display().to_string()));
+    written.extend(files);
     Ok(written)
 }
 
@@ -480,9 +518,21 @@ fn summary_json(params: &Parameters, r: &RunResult, h: &Hemodynamics, wall: f64)
 fn waveforms_csv(r: &RunResult, period: f64) -> String {
     let rec = &r.recording;
     let mut out = format!(
-        "# sphygmo simulate: one steady beat from the start of systole, sampled every {} s\n# periodic_beat_s = {period:.9}\n",
+        "# sphygmo simulate: {} from the start of systole, sampled every {} s\n# periodic_beat_s = {period:.9}\n",
+        if r.converged {
+            "one steady beat".to_string()
+        } else {
+            format!(
+                "NOT CONVERGED (last beat-to-beat change {:.3} %): the last of {} beats",
+                100.0 * r.last_change,
+                r.beats
+            )
+        },
         rec.time_s.get(1).copied().unwrap_or(0.0)
     );
+    if !r.converged {
+        out.push_str("# converged = false\n");
+    }
     out.push_str("time_s");
     for tr in &rec.traces {
         let c = column_prefix(&tr.name);

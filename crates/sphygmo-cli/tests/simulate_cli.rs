@@ -127,3 +127,128 @@ fn writes_waveforms_and_summary() {
     assert!(!dir.join("waveforms.csv.partial").exists());
     std::fs::remove_dir_all(dir).ok();
 }
+
+/// The standard case exported, with one line replaced: the way a user edits a description.
+fn edited_standard_case(tag: &str, from: &str, to: &str) -> PathBuf {
+    let export = sphygmo(&["network", "export"]);
+    assert!(export.status.success());
+    let text = stdout(&export);
+    let edited: Vec<String> =
+        text.lines().map(|l| if l.trim_start().starts_with(from) { to.to_string() } else { l.to_string() }).collect();
+    assert_ne!(edited.join("\n"), text.trim_end(), "`{from}` is not in the standard case");
+    let dir = temp_dir(tag);
+    let path = dir.join("edited.toml");
+    std::fs::write(&path, edited.join("\n") + "\n").unwrap();
+    path
+}
+
+#[test]
+fn an_unconverged_run_writes_nothing_and_exits_3_unless_allowed() {
+    let y = fixture("y-bifurcation.toml");
+    let dir = fresh_path("unconverged");
+    let out = sphygmo(&["simulate", "--network", y.to_str().unwrap(), "--beats", "2", "--out", dir.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    assert!(stdout(&out).contains("NOT CONVERGED after 2 beats"), "{}", stdout(&out));
+    assert!(stderr(&out).contains("Nothing was written") && stderr(&out).contains("--allow-unconverged"));
+    assert!(!dir.exists(), "a folder the run created is removed again when nothing is written");
+
+    let out = sphygmo(&[
+        "simulate",
+        "--network",
+        y.to_str().unwrap(),
+        "--beats",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+        "--allow-unconverged",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(json["converged"], false);
+    let csv = std::fs::read_to_string(dir.join("waveforms.csv")).unwrap();
+    assert!(csv.lines().take(5).any(|l| l == "# converged = false"), "{}", &csv[..300]);
+    assert!(csv.lines().next().unwrap().contains("NOT CONVERGED"));
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn out_into_a_file_fails_before_the_run() {
+    let dir = temp_dir("out-file");
+    let file = dir.join("a-file");
+    std::fs::write(&file, "keep me").unwrap();
+    let out = sphygmo(&["simulate", "--out", file.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr(&out).contains("is a file, not a folder"), "{}", stderr(&out));
+    assert!(!stdout(&out).contains("steady state"), "the run went ahead before the refusal");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep me");
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn a_failed_run_leaves_the_previous_outputs_untouched() {
+    let dir = temp_dir("keep-old");
+    std::fs::write(dir.join("summary.json"), "{\"old\": true}\n").unwrap();
+    let diverging = fixture("diverging.toml");
+    let out =
+        sphygmo(&["simulate", "--network", diverging.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--plot"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(std::fs::read_to_string(dir.join("summary.json")).unwrap(), "{\"old\": true}\n");
+    let names: Vec<String> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert_eq!(names, vec!["summary.json".to_string()], "nothing else, no staging folder");
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn the_output_folder_carries_a_manifest_of_what_wrote_it() {
+    let y = fixture("y-bifurcation.toml");
+    let dir = fresh_path("manifest");
+    let out = sphygmo(&["simulate", "--network", y.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap();
+    let csv = std::fs::read(dir.join("waveforms.csv")).unwrap();
+    let entry = &manifest["files"]["waveforms.csv"];
+    assert_eq!(entry["bytes"], csv.len());
+    assert!(entry["command"].as_str().unwrap().contains("simulate"));
+    assert!(entry["written_at"].as_str().unwrap().ends_with('Z'));
+    let input = &entry["inputs"][0];
+    assert_eq!(input["what"], "network");
+    assert_eq!(input["path"], y.to_str().unwrap());
+    assert_eq!(input["sha256"].as_str().unwrap().len(), 64);
+    assert!(manifest["files"]["summary.json"].is_object());
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn an_implausible_result_is_an_error_not_a_summary() {
+    // A sinus of Valsalva a billion times too compliant: refused by validation or, if it ran, by the result's
+    // plausibility check (the ventricle's volume went negative); never a "steady state" with exit 0.
+    let path = edited_standard_case("sinus", "sinus_compliance_ml_mmhg", "sinus_compliance_ml_mmhg = 1e9");
+    let out = sphygmo(&["simulate", "--network", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1), "{}", stdout(&out));
+    let e = stderr(&out);
+    assert!(!e.contains("panicked"), "{e}");
+    assert!(e.contains("sinus_compliance_ml_mmhg") || e.contains("physically implausible"), "{e}");
+    assert!(!stdout(&out).contains("cardiac output"), "a summary was printed: {}", stdout(&out));
+    std::fs::remove_dir_all(path.parent().unwrap()).ok();
+}
+
+#[test]
+fn site_names_that_would_break_the_csv_header_are_made_plain() {
+    let y = std::fs::read_to_string(fixture("y-bifurcation.toml")).unwrap();
+    assert!(y.contains("name = \"root\""), "the fixture names a site root");
+    let dir = temp_dir("comma-site");
+    let path = dir.join("net.toml");
+    std::fs::write(&path, y.replacen("name = \"root\"", "name = \"root, \\\"proximal\\\"\"", 1)).unwrap();
+    let out_dir = dir.join("out");
+    let out = sphygmo(&["simulate", "--network", path.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let csv = std::fs::read_to_string(out_dir.join("waveforms.csv")).unwrap();
+    let header = csv.lines().find(|l| !l.starts_with('#')).unwrap();
+    let rows: Vec<&str> = csv.lines().filter(|l| !l.starts_with('#')).skip(1).collect();
+    assert!(header.starts_with("time_s,root___proximal__pressure_mmhg,"), "{header}");
+    assert_eq!(header.split(',').count(), rows[0].split(',').count(), "one column per header field");
+    std::fs::remove_dir_all(dir).ok();
+}

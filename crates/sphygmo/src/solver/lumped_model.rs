@@ -168,6 +168,31 @@ pub struct LumpedResult {
     pub beat: LumpedBeat,
     /// Total blood volume at the end minus at the start (ml; closed circulation only, else 0).
     pub volume_drift_ml: f64,
+    /// Total blood volume at the start (ml).
+    pub blood_volume_ml: f64,
+}
+
+impl LumpedResult {
+    /// What, if anything, makes this steady state physically impossible (see [`super::plausibility`]): a
+    /// negative ventricular volume, pressures below the floor, a ventricle that never ejects, blood created or
+    /// destroyed. `None` if plausible. (Not checked inside [`LumpedModel::run_to_steady_state`]: the screening of
+    /// the parameter space runs it at thousands of points and discards implausible ones by their pressure and
+    /// output.)
+    pub fn implausibility(&self) -> Option<String> {
+        use super::plausibility::{blood_volume, ejection, pressure_floor, volume, Check};
+        let b = &self.beat;
+        let mut c = Check::new(&b.time_s);
+        c.period(self.summary.period_s);
+        c.samples("the aortic root pressure", &b.root_pressure_mmhg, pressure_floor, "mmHg");
+        c.samples("the arterial pressure", &b.arterial_pressure_mmhg, pressure_floor, "mmHg");
+        c.samples("the left-ventricular pressure", &b.lv_pressure_mmhg, pressure_floor, "mmHg");
+        c.samples("the venous pressure", &b.venous_pressure_mmhg, pressure_floor, "mmHg");
+        c.samples("the left-ventricular volume", &b.lv_volume_ml, volume, "ml");
+        // The reduced circulation reports no drift (its venous reservoir is unbounded): 0 passes.
+        blood_volume(&mut c, self.blood_volume_ml, self.volume_drift_ml, self.beats);
+        ejection(&mut c, &b.valve_flow_ml_s);
+        c.finding()
+    }
 }
 
 /// A step change of the peripheral resistance at a time (s from the transient's start): R ← R × factor.
@@ -611,7 +636,15 @@ impl LumpedModel {
             Circulation::Closed => self.blood_volume_ml() - v_start,
             Circulation::Reduced { .. } => 0.0,
         };
-        Ok(LumpedResult { converged, beats, last_change: change, summary, beat: self.current.clone(), volume_drift_ml })
+        Ok(LumpedResult {
+            converged,
+            beats,
+            last_change: change,
+            summary,
+            beat: self.current.clone(),
+            volume_drift_ml,
+            blood_volume_ml: v_start,
+        })
     }
 
     /// The zero-error effector values of this model, for a [`Baroreflex`].

@@ -11,6 +11,7 @@
 //! - [`lumped_model`]: the whole circulation in 0-D (closed, or Section 4.3's reduced form), the screening model of
 //!   Section 4.4;
 //! - [`baroreflex`]: the baroreceptor reflex of Section 2.5 as a per-beat state machine any driver can feed;
+//! - [`plausibility`]: the physical checks every finished run passes before it is reported;
 //! - [`simulation`]: the driver that owns the time loop, its steady-state detection, probes and recording.
 //!
 //! Assumptions are those of Section 2.2.1: incompressible Newtonian blood, one-dimensional flow, linearly tapered
@@ -28,6 +29,7 @@ pub mod lumped_model;
 pub mod memory;
 pub mod model;
 pub mod parameters;
+pub mod plausibility;
 pub mod simulation;
 pub mod state;
 pub mod terminal;

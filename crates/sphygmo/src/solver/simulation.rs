@@ -52,6 +52,13 @@ pub enum SolverError {
     BoundaryFailed { boundary: String, time_s: f64, state: String },
     #[error("the baroreflex stopped: {0}")]
     Reflex(String),
+    /// The run finished but what it produced is physically impossible: reported instead of a summary, so that no
+    /// caller presents it as a result.
+    #[error(
+        "the run finished after {beats} beats but its result is physically implausible: {what}. The description or \
+         the parameters are outside what the model can represent; check them with `sphygmo network check`"
+    )]
+    Implausible { what: String, beats: usize },
 }
 
 /// A point where waveforms are recorded: a segment index and a fractional node position along it.
@@ -828,7 +835,7 @@ impl Simulation {
         if opts.baroreflex.is_some() {
             current.traces.pop();
         }
-        Ok(RunResult {
+        let result = RunResult {
             recording: current,
             converged,
             beats,
@@ -837,8 +844,34 @@ impl Simulation {
             nodes: self.model.node_count(),
             volume_drift_ml: self.blood_volume() - v_start,
             blood_volume_ml: v_start,
-        })
+        };
+        match implausibility(&result, matches!(self.model.inlet, Inlet::Ventricle)) {
+            Some(what) => Err(SolverError::Implausible { what, beats }),
+            None => Ok(result),
+        }
     }
+}
+
+/// What, if anything, makes a finished run physically impossible (see [`super::plausibility`]).
+fn implausibility(r: &RunResult, ventricle_drives: bool) -> Option<String> {
+    use super::plausibility::{blood_volume, ejection, finite, pressure_floor, volume, Check};
+    let rec = &r.recording;
+    let mut c = Check::new(&rec.time_s);
+    c.period(rec.period_s);
+    for t in &rec.traces {
+        c.samples(&format!("the pressure at {}", t.name), &t.pressure_mmhg, pressure_floor, "mmHg");
+        c.samples(&format!("the velocity at {}", t.name), &t.velocity_cm_s, finite, "cm/s");
+        c.samples(&format!("the flow at {}", t.name), &t.flow_ml_s, finite, "ml/s");
+    }
+    c.samples("the venous pressure", &rec.venous_pressure_mmhg, pressure_floor, "mmHg");
+    blood_volume(&mut c, r.blood_volume_ml, r.volume_drift_ml, r.beats);
+    if ventricle_drives {
+        c.samples("the left-ventricular volume", &rec.lv_volume_ml, volume, "ml");
+        c.samples("the left-ventricular pressure", &rec.lv_pressure_mmhg, pressure_floor, "mmHg");
+        c.samples("the aortic valve flow", &rec.aortic_valve_flow_ml_s, finite, "ml/s");
+        ejection(&mut c, &rec.aortic_valve_flow_ml_s);
+    }
+    c.finding()
 }
 
 /// The tube law of node i over the step in progress (area at the new time level, with the wall's creep).
