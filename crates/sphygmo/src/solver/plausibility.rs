@@ -84,12 +84,22 @@ pub(crate) fn blood_volume(c: &mut Check, blood_volume_ml: f64, drift_ml: f64, b
     }
 }
 
-/// The ventricle must eject during the beat.
+/// Smallest stroke volume (ml) of a ventricle that ejects: below it the valve barely opens, and the "cardiac
+/// output" of the beat is nothing a circulation has (a resting adult's is 60–100 ml, a neonate's about 5).
+pub const MIN_STROKE_VOLUME_ML: f64 = 1.0;
+
+/// The ventricle must eject during the beat: its stroke volume, the net volume through the aortic valve over the
+/// samples `valve_flow_ml_s` at `time_s` (trapezoidal), at least [`MIN_STROKE_VOLUME_ML`].
 pub(crate) fn ejection(c: &mut Check, valve_flow_ml_s: &[f64]) {
-    let peak = valve_flow_ml_s.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    if !(peak > 0.0) {
+    let t = c.time_s;
+    let n = t.len().min(valve_flow_ml_s.len());
+    let stroke: f64 = (1..n).map(|k| 0.5 * (valve_flow_ml_s[k] + valve_flow_ml_s[k - 1]) * (t[k] - t[k - 1])).sum();
+    if !(stroke >= MIN_STROKE_VOLUME_ML) {
         c.found(|| {
-            format!("the left ventricle never ejected during the recorded beat (largest aortic valve flow {peak} ml/s)")
+            format!(
+                "the left ventricle did not eject during the recorded beat (stroke volume {stroke:.3} ml, below \
+                 {MIN_STROKE_VOLUME_ML} ml)"
+            )
         });
     }
 }
@@ -116,17 +126,18 @@ mod tests {
         c.samples("p", &[80.0, -49.0], pressure_floor, "mmHg");
         c.samples("v", &[0.0, 120.0], volume, "ml");
         blood_volume(&mut c, 1000.0, 0.55, 10);
-        ejection(&mut c, &[0.0, 400.0]);
+        ejection(&mut c, &[0.0, 400.0]); // 20 ml
         assert_eq!(c.finding(), None);
 
-        for case in 0..5 {
+        for case in 0..6 {
             let mut c = Check::new(&t);
             match case {
                 0 => c.period(f64::NAN),
                 1 => c.samples("p", &[80.0, -51.0], pressure_floor, "mmHg"),
                 2 => blood_volume(&mut c, 1000.0, 0.61, 10),
                 3 => blood_volume(&mut c, f64::NAN, 0.0, 10),
-                _ => ejection(&mut c, &[0.0, -1.0]),
+                4 => ejection(&mut c, &[0.0, -1.0]),
+                _ => ejection(&mut c, &[0.0, 19.0]), // 0.95 ml
             }
             assert!(c.finding().is_some(), "case {case} passed");
         }
