@@ -1,7 +1,7 @@
 //! `sphygmo import openbf`: convert an openBF configuration (YAML, SI) and its inlet file into a sphygmo network
 //! description (TOML), printed or written atomically. The conversion itself is [`sphygmo::import::openbf`].
 
-use crate::output::write_atomic;
+use crate::output::{check_file_target, write_atomic};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use sphygmo::import::openbf::{self, Imported};
@@ -50,6 +50,9 @@ pub fn load_openbf(file: &Path, inlet: Option<&Path>) -> Result<(Imported, Netwo
 pub fn run(cmd: ImportCommand) -> Result<ExitCode> {
     match cmd {
         ImportCommand::Openbf(args) => {
+            if let Some(path) = &args.out {
+                check_file_target(path, "--out")?;
+            }
             let (imported, _) = load_openbf(&args.file, args.inlet.as_deref())?;
             let s = &imported.solver;
             let header = format!(

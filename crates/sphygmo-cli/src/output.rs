@@ -30,6 +30,20 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     commit(&temp, path)
 }
 
+/// Check, before any work, that `path` can take one output file: not a folder, its folder existing (or creatable).
+pub fn check_file_target(path: &Path, flag: &str) -> Result<()> {
+    if path.is_dir() {
+        anyhow::bail!("{flag} {} is a folder: give a file name", path.display());
+    }
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        if parent.exists() && !parent.is_dir() {
+            anyhow::bail!("{flag} {}: {} is a file, not a folder", path.display(), parent.display());
+        }
+        ensure_dir(parent)?;
+    }
+    Ok(())
+}
+
 /// Create an output directory (and its parents), with a clear error.
 pub fn ensure_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create output directory {}", dir.display()))

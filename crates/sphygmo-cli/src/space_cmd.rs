@@ -2,7 +2,7 @@
 //! each point run to its steady state in the reduced lumped circulation, the physiological points kept.
 
 use crate::network_cmd::NetworkArg;
-use crate::output::write_atomic;
+use crate::output::{check_file_target, write_atomic};
 use crate::plot::{scatter_grid, ScatterCell};
 use crate::simulate_cmd::parameters_from;
 use anyhow::{bail, Context, Result};
@@ -194,6 +194,9 @@ fn plot(path: &Path, kept: &[ScreenedPoint], space: &ParameterSpace, title: &str
 pub fn run(args: SpaceArgs) -> Result<ExitCode> {
     if args.plot && args.out.is_none() {
         bail!("--plot needs --out FILE: the plots are written beside the CSV");
+    }
+    if let Some(path) = &args.out {
+        check_file_target(path, "--out")?;
     }
     let net = args.network.load()?;
     let base = parameters_from(&net, &args.set)?;

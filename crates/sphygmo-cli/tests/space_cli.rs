@@ -158,3 +158,20 @@ fn the_full_grid_screens_in_under_30_seconds() {
     assert!(text.contains("of 4096 grid points"));
     assert!(wall < 30.0, "{wall:.1} s");
 }
+
+#[test]
+fn single_file_outputs_are_checked_before_the_work() {
+    let dir = temp_dir("file-target");
+    let out = sphygmo(&["space", "--grid", "2", "--out", dir.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr(&out).contains("is a folder: give a file name"), "{}", stderr(&out));
+    assert!(!stdout(&out).contains("kept"), "the screening ran before the refusal");
+    let file = dir.join("a-file");
+    std::fs::write(&file, "keep").unwrap();
+    let yaml = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/openbf/single.yaml");
+    let out = sphygmo(&["import", "openbf", yaml.to_str().unwrap(), "--out", file.join("x.toml").to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr(&out).contains("is a file, not a folder"), "{}", stderr(&out));
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep");
+    std::fs::remove_dir_all(dir).ok();
+}
