@@ -13,12 +13,22 @@
 //! within the beat limit is kept with `converged: false` and left out of the surrogates.
 //!
 //! **Format** (the CLI writes it, this module defines and checks it; JSON, `format` = "sphygmo-library",
-//! `version` = [`LIBRARY_VERSION`]): a header [`LibraryHeader`] (`library.json`: the network's name, the physics,
-//! the sites, the space's ranges, the screening that chose the points, the feature options, and the points with
-//! their grid indices), and one [`LibraryRun`] per point (`runs/point-IIII.json`, IIII its grid index). Files are
-//! written whole; a build that stops keeps the runs it finished, and a restart with the same header skips them.
+//! `version` = [`LIBRARY_VERSION`]): a header [`LibraryHeader`] (`library.json`: the network's name and content hash
+//! ([`network_hash`]), the physics, the sites, the space's ranges, the screening that chose the points, the feature
+//! options, and the points with their grid indices), and one [`LibraryRun`] per point (`runs/point-IIII.json`, IIII
+//! its grid index). Files are written whole; a build that stops keeps the runs it finished, and a restart with the
+//! same header skips them.
 //!
-//! The library never touches files: it (de)serializes and checks.
+//! **Versions.** Version 2 added the network's content hash. A version-1 header (no hash) is still read, so that
+//! an existing library can be shown and estimated from (the CLI warns that only the network's name is checked), but
+//! it cannot be resumed ([`LibraryHeader::compatible`] refuses it): a resume is exactly where an edited network of
+//! the same name would mix two networks' runs, and there is no way to tell.
+//!
+//! **Run files that are not whole runs** (cut short, empty, garbage, or the run of another point or library) are
+//! not an error: [`Library::from_run_files`] sets them aside as [`RejectedRun`]s, so that a build runs them again
+//! and a reader knows how many runs it lacks ([`Library::completeness`]).
+//!
+//! The library never touches files: it (de)serializes and checks; the CLI reads and writes.
 
 use super::space::{model_parameters, Axis, EstimationPoint, ParameterSpace, ScreeningCriteria};
 use crate::analysis::features::{periodic_features, FeatureOptions, Features};
@@ -29,7 +39,35 @@ use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
 pub const LIBRARY_FORMAT: &str = "sphygmo-library";
-pub const LIBRARY_VERSION: u32 = 1;
+/// The format version written. 2: the header carries the network's content hash ([`network_hash`]).
+pub const LIBRARY_VERSION: u32 = 2;
+/// The oldest version read (for show and estimation only; see the module's notes on versions).
+pub const OLDEST_READABLE_VERSION: u32 = 1;
+
+/// The content hash of a network, as the header records it: `fnv1a64:` and 16 hex digits, the 64-bit FNV-1a hash
+/// of the network's validated description re-serialized as compact JSON.
+///
+/// **Why the description re-serialized**, not the file's text: the TOML's comments, whitespace, key order and
+/// number spelling (`1` or `1.0`, a field left at its default or written out) do not reach the description, so they
+/// do not change the hash, while any number, name or option that does (including the heart, the loop and the sites,
+/// which set the runs' base parameters and probes) does. The derived quantities alone would miss the heart and the
+/// loop. The JSON is canonical for a given build of sphygmo: fields in declaration order, sequences in file order,
+/// no maps, floats printed shortest-round-trip by `ryu` (deterministic, platform-independent). A new description
+/// field that is serialized when absent would change every hash; the ones added so far are skipped when absent.
+///
+/// **Why FNV-1a 64**: defined by a few constants (so stable across Rust releases and platforms, unlike std's
+/// `DefaultHasher`) and needing no dependency. It guards against accidents (an edited network resumed under the
+/// same name), not against anyone forging a collision; 64 bits make an accidental collision negligible.
+pub fn network_hash(network: &Network) -> String {
+    // Serializing plain data with derived `Serialize` cannot fail (no maps with non-string keys, no custom code).
+    let json = serde_json::to_string(network.description()).expect("a description serializes");
+    format!("fnv1a64:{:016x}", fnv1a64(json.as_bytes()))
+}
+
+/// The 64-bit FNV-1a hash (Fowler, Noll, Vo; offset basis 0xcbf29ce484222325, prime 0x100000001b3).
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3))
+}
 
 /// What is wrong with a library.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -37,8 +75,26 @@ pub const LIBRARY_VERSION: u32 = 1;
 pub enum LibraryError {
     #[error("a library cannot use {what}: only poiseuille or zielke friction with an elastic or viscoelastic wall")]
     UnsupportedPhysics { what: String },
-    #[error("not a sphygmo library of version {LIBRARY_VERSION}: format `{format}`, version {version}")]
+    #[error(
+        "not a sphygmo library of a version this sphygmo reads ({OLDEST_READABLE_VERSION} to {LIBRARY_VERSION}): \
+         format `{format}`, version {version}"
+    )]
     Format { format: String, version: u32 },
+    #[error("the header is of version {LIBRARY_VERSION} but has no `network_hash`")]
+    MissingNetworkHash,
+    #[error(
+        "the library was built by an older sphygmo (format version {version}), which did not record the network's \
+         content, so a build cannot tell whether this network is the one its runs were made with; build a new \
+         library into another folder (this one can still be shown and estimated from)"
+    )]
+    Unhashed { version: u32 },
+    #[error("the library was built on the network \"{existing}\", not \"{requested}\"")]
+    NetworkName { existing: String, requested: String },
+    #[error(
+        "the library was built on another network named \"{name}\": its content differs (library {existing}, this \
+         network {requested}); an edited network needs its own library"
+    )]
+    NetworkContent { name: String, existing: String, requested: String },
     #[error("the library was built with a different {field}: {existing} (this build: {requested})")]
     Mismatch { field: &'static str, existing: String, requested: String },
     #[error("run for grid point {index} is not one of the library's points (or its parameters differ)")]
@@ -188,7 +244,11 @@ impl FeatureSettings {
 pub struct LibraryHeader {
     pub format: String,
     pub version: u32,
+    /// The network's name (its `name` field).
     pub network: String,
+    /// The network's content hash, [`network_hash`]; absent in version 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub network_hash: Option<String>,
     pub physics: LibraryPhysics,
     pub sites: Vec<String>,
     /// The space's ranges, in [`Axis::ALL`] order and [`Axis::name`]'s units.
@@ -215,6 +275,7 @@ impl LibraryHeader {
             format: LIBRARY_FORMAT.into(),
             version: LIBRARY_VERSION,
             network: network.description().name.clone(),
+            network_hash: Some(network_hash(network)),
             physics,
             sites: network.description().sites.iter().map(|s| s.name.clone()).collect(),
             ranges: Axis::ALL
@@ -229,12 +290,58 @@ impl LibraryHeader {
         }
     }
 
-    /// Check the format and version of a header read from a file.
+    /// Check the format and version of a header read from a file: a version this code reads, and, from version 2,
+    /// a network hash.
     pub fn check_format(&self) -> Result<(), LibraryError> {
-        if self.format != LIBRARY_FORMAT || self.version != LIBRARY_VERSION {
+        if self.format != LIBRARY_FORMAT || !(OLDEST_READABLE_VERSION..=LIBRARY_VERSION).contains(&self.version) {
             return Err(LibraryError::Format { format: self.format.clone(), version: self.version });
         }
+        if self.version >= 2 && self.network_hash.is_none() {
+            return Err(LibraryError::MissingNetworkHash);
+        }
         Ok(())
+    }
+
+    /// Whether `network` is the one the library was built on: the same name and, if the header records it, the same
+    /// content hash. `Ok(true)`: checked by content; `Ok(false)`: by name only (a version-1 header), which the
+    /// caller should say.
+    pub fn check_network(&self, network: &Network) -> Result<bool, LibraryError> {
+        let name = &network.description().name;
+        if *name != self.network {
+            return Err(LibraryError::NetworkName { existing: self.network.clone(), requested: name.clone() });
+        }
+        match &self.network_hash {
+            None => Ok(false),
+            Some(h) => {
+                let requested = network_hash(network);
+                if *h == requested {
+                    Ok(true)
+                } else {
+                    Err(LibraryError::NetworkContent { name: name.clone(), existing: h.clone(), requested })
+                }
+            }
+        }
+    }
+
+    /// Read the run file of grid point `index`: its bytes must be a whole [`LibraryRun`] of that point, with the
+    /// point's parameters exactly as the header has them (so that a run of another library or point is caught).
+    pub fn read_run(&self, index: usize, bytes: &[u8]) -> Result<LibraryRun, RunProblem> {
+        if bytes.iter().all(u8::is_ascii_whitespace) {
+            return Err(RunProblem::Empty);
+        }
+        let run: LibraryRun =
+            serde_json::from_slice(bytes).map_err(|e| RunProblem::Corrupt { reason: e.to_string() })?;
+        match self.points.iter().find(|p| p.index == index) {
+            Some(p) if run.index == index && run.point == p.point => Ok(run),
+            expected => Err(RunProblem::Foreign {
+                found_index: run.index,
+                found: run.point,
+                expected: match expected {
+                    Some(p) => format!("grid point {index} at {:?}", p.point),
+                    None => format!("no run: grid point {index} is not one of the library's points"),
+                },
+            }),
+        }
     }
 
     /// The space the library spans.
@@ -253,7 +360,17 @@ impl LibraryHeader {
             }
         };
         self.check_format()?;
-        differ("network", self.network.clone(), other.network.clone())?;
+        let Some(hash) = &self.network_hash else { return Err(LibraryError::Unhashed { version: self.version }) };
+        if self.network != other.network {
+            return Err(LibraryError::NetworkName { existing: self.network.clone(), requested: other.network.clone() });
+        }
+        if Some(hash) != other.network_hash.as_ref() {
+            return Err(LibraryError::NetworkContent {
+                name: self.network.clone(),
+                existing: hash.clone(),
+                requested: other.network_hash.clone().unwrap_or_else(|| "none".into()),
+            });
+        }
         differ("physics", format!("{:?}", self.physics), format!("{:?}", other.physics))?;
         differ("site list", self.sites.join(", "), other.sites.join(", "))?;
         differ("space", format!("{:?}", self.ranges), format!("{:?}", other.ranges))?;
@@ -341,6 +458,45 @@ impl LibraryRun {
     }
 }
 
+/// Why a run file was set aside rather than taken into a library.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum RunProblem {
+    #[error("is empty")]
+    Empty,
+    /// Not a run: cut short by a crash of the disk or the machine, garbage, or another format.
+    #[error("is not a whole run ({reason})")]
+    Corrupt { reason: String },
+    /// A whole run, but not of this point of this library (copied from another library, or renamed).
+    #[error("holds the run of another point or library (grid point {found_index} at {found:?}; expected {expected})")]
+    Foreign { found_index: usize, found: EstimationPoint, expected: String },
+}
+
+/// A run file set aside: the grid index whose file it was, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RejectedRun {
+    pub index: usize,
+    pub problem: RunProblem,
+}
+
+/// How complete a library is: every point of the header is exactly one of usable, not steady, failed, rejected or
+/// missing, so `expected = usable + not_converged + failed + rejected + missing`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Completeness {
+    /// The header's points.
+    pub expected: usize,
+    /// Runs that converged: the ones the surrogates may use (a site's features may still be unreadable).
+    pub usable: usize,
+    /// Runs that ran but did not reach the steady state within the beat limit (left out of the surrogates).
+    pub not_converged: usize,
+    /// Runs that failed (diverged, or the point could not be mapped to the model), with their reason.
+    pub failed: usize,
+    /// Run files present but set aside ([`RunProblem`]): a build runs these points again.
+    pub rejected: usize,
+    /// Points with no run file: not run yet.
+    pub missing: usize,
+}
+
 /// The network's named sites as probes.
 pub fn site_probes(network: &Network) -> Vec<Probe> {
     network
@@ -399,14 +555,18 @@ pub fn run_point(
     LibraryRun { index, point, outcome, wall_s: started.elapsed().as_secs_f64() }
 }
 
-/// A header and its runs, checked to belong together.
+/// A header and its runs, checked to belong together, and the run files set aside.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Library {
     pub header: LibraryHeader,
+    /// One per point at most, in grid order.
     pub runs: Vec<LibraryRun>,
+    /// Run files that were not whole runs of their point, in grid order (empty from [`Library::new`]).
+    pub rejected: Vec<RejectedRun>,
 }
 
 impl Library {
+    /// A library from runs already read; a run that is not one of the header's points is an error.
     pub fn new(header: LibraryHeader, mut runs: Vec<LibraryRun>) -> Result<Library, LibraryError> {
         header.check_format()?;
         for r in &runs {
@@ -416,7 +576,48 @@ impl Library {
         }
         runs.sort_by_key(|r| r.index);
         runs.dedup_by_key(|r| r.index);
-        Ok(Library { header, runs })
+        Ok(Library { header, runs, rejected: Vec::new() })
+    }
+
+    /// A library from the contents of its run files, `(grid index whose file it is, bytes)`: a file that is not a
+    /// whole run of that point of this header is set aside as a [`RejectedRun`], not an error, so that one bad file
+    /// costs one run. Only a bad header is an error.
+    pub fn from_run_files(
+        header: LibraryHeader,
+        files: impl IntoIterator<Item = (usize, Vec<u8>)>,
+    ) -> Result<Library, LibraryError> {
+        header.check_format()?;
+        let mut runs = Vec::new();
+        let mut rejected = Vec::new();
+        for (index, bytes) in files {
+            match header.read_run(index, &bytes) {
+                Ok(run) => runs.push(run),
+                Err(problem) => rejected.push(RejectedRun { index, problem }),
+            }
+        }
+        runs.sort_by_key(|r| r.index);
+        runs.dedup_by_key(|r| r.index);
+        rejected.sort_by_key(|r| r.index);
+        rejected.dedup_by_key(|r| r.index);
+        Ok(Library { header, runs, rejected })
+    }
+
+    /// How many of the header's points have a usable run, one that did not converge, a failed run, a run file set
+    /// aside, or nothing; see [`Completeness`].
+    pub fn completeness(&self) -> Completeness {
+        let usable = self.runs.iter().filter(|r| r.converged()).count();
+        let failed = self.failed();
+        let not_converged = self.not_converged();
+        let expected = self.header.points.len();
+        let rejected = self.rejected.len();
+        Completeness {
+            expected,
+            usable,
+            not_converged,
+            failed,
+            rejected,
+            missing: expected.saturating_sub(self.runs.len() + rejected),
+        }
     }
 
     /// The converged runs with features at `site`: (point, features).
@@ -507,6 +708,130 @@ mod tests {
         assert_eq!(Library::new(h.clone(), vec![run]).unwrap_err(), LibraryError::ForeignRun { index: 6 });
         let bad = LibraryHeader { version: 99, ..h };
         assert!(bad.check_format().unwrap_err().to_string().contains("version 99"));
+    }
+
+    #[test]
+    fn fnv1a64_matches_the_published_test_vectors() {
+        // From the FNV reference (Noll's test suite): "", "a", "foobar".
+        assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(fnv1a64(b"foobar"), 0x8594_4171_f739_67e8);
+    }
+
+    /// The hash follows the description, not the text: comments, spacing and `1` for `1.0` leave it; a number, or
+    /// the name, changes it. And the standard case's hash is pinned, so that a change of the serialization (which
+    /// would refuse every existing library's resume) cannot pass unnoticed.
+    #[test]
+    fn the_network_hash_ignores_comments_and_spacing_and_sees_every_number() {
+        use crate::network::STANDARD_CASE_TOML;
+        let net = standard_case();
+        let h = network_hash(&net);
+        assert_eq!(h.len(), "fnv1a64:".len() + 16);
+        assert_eq!(
+            h, "fnv1a64:ef8148bc171ac646",
+            "the standard case's hash changed: its description or its serialization did; libraries built before \
+             cannot be resumed (a deliberate change updates this value and says so in DESIGN-NOTES)"
+        );
+        let commented = format!("# a note\n\n{}\n# another\n", STANDARD_CASE_TOML.replace(" = ", "   =   "));
+        let commented = commented.replace("density_g_cm3   =   1.04", "density_g_cm3 = 1.04 # edited comment");
+        assert_ne!(commented, STANDARD_CASE_TOML);
+        assert_eq!(network_hash(&Network::from_toml(&commented).unwrap()), h);
+        let spelled = STANDARD_CASE_TOML.replace("pressure_mmhg = 100.0 ", "pressure_mmhg = 100 ");
+        assert_ne!(spelled, STANDARD_CASE_TOML);
+        assert_eq!(network_hash(&Network::from_toml(&spelled).unwrap()), h);
+        let edited = STANDARD_CASE_TOML.replace("density_g_cm3 = 1.04", "density_g_cm3 = 1.05");
+        assert_ne!(edited, STANDARD_CASE_TOML);
+        assert_ne!(network_hash(&Network::from_toml(&edited).unwrap()), h);
+        let renamed = STANDARD_CASE_TOML.replace("name = \"Ozawa", "name = \"Edited Ozawa");
+        assert_ne!(network_hash(&Network::from_toml(&renamed).unwrap()), h);
+    }
+
+    fn one_point_header() -> LibraryHeader {
+        let space = ParameterSpace::thesis();
+        let pts = vec![
+            LibraryPoint { index: 5, point: space.grid(4).unwrap().point(5) },
+            LibraryPoint { index: 9, point: space.grid(4).unwrap().point(9) },
+            LibraryPoint { index: 12, point: space.grid(4).unwrap().point(12) },
+        ];
+        LibraryHeader::new(
+            &standard_case(),
+            fast(),
+            &space,
+            4,
+            ScreeningCriteria::default(),
+            &FeatureOptions::default(),
+            pts,
+        )
+    }
+
+    #[test]
+    fn an_edited_network_of_the_same_name_is_refused_and_a_version_1_header_cannot_be_resumed() {
+        use crate::network::STANDARD_CASE_TOML;
+        let h = one_point_header();
+        let edited =
+            Network::from_toml(&STANDARD_CASE_TOML.replace("density_g_cm3 = 1.04", "density_g_cm3 = 1.05")).unwrap();
+        assert_eq!(h.check_network(&standard_case()), Ok(true));
+        let e = h.check_network(&edited).unwrap_err();
+        assert!(matches!(e, LibraryError::NetworkContent { .. }), "{e:?}");
+        assert!(e.to_string().contains("its content differs"), "{e}");
+        let other = LibraryHeader { network_hash: Some(network_hash(&edited)), ..h.clone() };
+        let e = h.compatible(&other).unwrap_err().to_string();
+        assert!(e.contains("another network named") && e.contains(other.network_hash.as_ref().unwrap()), "{e}");
+        let renamed = LibraryHeader { network: "x".into(), ..h.clone() };
+        assert!(h.compatible(&renamed).unwrap_err().to_string().contains("not \"x\""));
+        // Version 1: no hash. Read (check_format passes, the network is checked by name only), not resumed.
+        let mut v1: serde_json::Value = serde_json::to_value(&h).unwrap();
+        v1["version"] = 1.into();
+        v1.as_object_mut().unwrap().remove("network_hash");
+        let v1: LibraryHeader = serde_json::from_value(v1).unwrap();
+        assert_eq!(v1.network_hash, None);
+        assert!(v1.check_format().is_ok());
+        assert_eq!(v1.check_network(&standard_case()), Ok(false));
+        assert_eq!(v1.check_network(&edited), Ok(false));
+        let e = v1.compatible(&h).unwrap_err();
+        assert_eq!(e, LibraryError::Unhashed { version: 1 });
+        assert!(e.to_string().contains("another folder"), "{e}");
+        // Version 2 without a hash is not a header this code wrote.
+        let bad = LibraryHeader { network_hash: None, ..h.clone() };
+        assert_eq!(bad.check_format(), Err(LibraryError::MissingNetworkHash));
+    }
+
+    #[test]
+    fn run_files_that_are_not_whole_runs_of_their_point_are_set_aside_and_counted() {
+        let h = one_point_header();
+        let run = |index: usize, k: usize| LibraryRun {
+            index,
+            point: h.points[k].point,
+            outcome: RunOutcome::Failed { reason: "x".into() },
+            wall_s: 0.5,
+        };
+        let good = serde_json::to_vec(&run(5, 0)).unwrap();
+        assert_eq!(h.read_run(5, &good), Ok(run(5, 0)));
+        assert_eq!(h.read_run(5, b""), Err(RunProblem::Empty));
+        assert_eq!(h.read_run(5, b" \n"), Err(RunProblem::Empty));
+        let cut = h.read_run(5, &good[..good.len() / 2]).unwrap_err();
+        assert!(matches!(cut, RunProblem::Corrupt { .. }) && cut.to_string().contains("EOF"), "{cut}");
+        assert!(matches!(h.read_run(5, b"\xff\xfe garbage"), Err(RunProblem::Corrupt { .. })));
+        // The run of point 9 in point 5's file, and a run of point 5 with other parameters (another library).
+        let moved = h.read_run(5, &serde_json::to_vec(&run(9, 1)).unwrap()).unwrap_err();
+        assert!(moved.to_string().contains("grid point 9"), "{moved}");
+        let mut alien = run(5, 0);
+        alien.point.hr_bpm += 1.0;
+        assert!(matches!(h.read_run(5, &serde_json::to_vec(&alien).unwrap()), Err(RunProblem::Foreign { .. })));
+        let lib = Library::from_run_files(
+            h.clone(),
+            vec![(5, good.clone()), (9, good[..10].to_vec()), (12, serde_json::to_vec(&run(12, 2)).unwrap())],
+        )
+        .unwrap();
+        assert_eq!(lib.runs.iter().map(|r| r.index).collect::<Vec<_>>(), [5, 12]);
+        assert_eq!(lib.rejected.iter().map(|r| r.index).collect::<Vec<_>>(), [9]);
+        let c = lib.completeness();
+        assert_eq!(c, Completeness { expected: 3, usable: 0, not_converged: 0, failed: 2, rejected: 1, missing: 0 });
+        let c = Library::from_run_files(h.clone(), vec![(9, good)]).unwrap().completeness();
+        assert_eq!(c, Completeness { expected: 3, usable: 0, not_converged: 0, failed: 0, rejected: 1, missing: 2 });
+        // A bad header is still an error.
+        let bad = LibraryHeader { version: 99, ..h };
+        assert!(Library::from_run_files(bad, vec![]).is_err());
     }
 
     /// One quick run (Poiseuille friction, elastic walls): it converges, keeps a beat at every site, and its
