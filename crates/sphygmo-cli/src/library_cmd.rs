@@ -2,10 +2,18 @@
 //! of the screened space) into a directory, resumably, and summarize one.
 //!
 //! Layout of `--out DIR` (format defined in `sphygmo::estimate::library`): `library.json` (the header: format,
-//! version, network, physics, sites, space, screening, feature options, points) and `runs/point-IIII.json`, one per
-//! finished run, IIII its grid index. Each file is written to a temporary name and renamed, so a build that is
-//! stopped keeps every finished run whole; a restart with the same options skips them.
+//! version, network name and content hash, physics, sites, space, screening, feature options, points) and
+//! `runs/point-IIII.json`, one per finished run, IIII its grid index. Each file is written to a temporary name and
+//! renamed, so a build that is stopped, even by kill -9, keeps every finished run whole; a restart with the same
+//! options (and the same network, by content) skips them.
+//!
+//! While a build runs it holds `DIR/.lock` ([`crate::build_lock`]): a second build into the same folder is refused,
+//! and the lock of a build that was killed is taken over with a warning. A run file that is not a whole run of its
+//! point (cut short by a crash of the machine, emptied, garbage, copied from another library) is set aside with a
+//! warning naming it and run again; a header that cannot be read stops the build, naming the file, which is never
+//! overwritten.
 
+use crate::build_lock::{describe, Acquired, BuildLock};
 use crate::network_cmd::NetworkArg;
 use crate::output::{ensure_dir, write_atomic};
 use crate::simulate_cmd::PhysicsArgs;
@@ -29,7 +37,8 @@ pub enum LibraryCommand {
     /// Run the reduced distributed model (Section 4.3) at every point of the screened space (Section 4.4) and keep
     /// one steady beat of pressure (mmHg) and its features at each site; resumable.
     Build(BuildArgs),
-    /// Summarize a library: its physics, points, finished, failed and missing runs, and run times.
+    /// Summarize a library: its physics, points, finished, failed, missing and unreadable runs, run times, sites and
+    /// network content hash.
     Show {
         /// The library directory.
         dir: PathBuf,
@@ -77,39 +86,64 @@ fn run_path(dir: &Path, index: usize) -> PathBuf {
     dir.join("runs").join(format!("point-{index:04}.json"))
 }
 
-/// Read a library directory: its header and every finished run.
-pub fn load_library(dir: &Path) -> Result<Library> {
+/// Read a library directory: its header and every run file there is. A run file that is not a whole run of its point
+/// (cut short, empty, garbage, another point's or library's) is set aside in [`Library::rejected`], not an error; a
+/// header that cannot be read is an error naming it, and the file is left as it is.
+fn read_library(dir: &Path) -> Result<Library> {
     let path = dir.join("library.json");
-    let text = std::fs::read_to_string(&path).with_context(|| {
-        format!(
+    let bytes = match std::fs::read(&path) {
+        Ok(bytes) => bytes,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => bail!(
             "cannot read {} (is {} a library? build one with `sphygmo library build`)",
             path.display(),
             dir.display()
+        ),
+        Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
+    };
+    let header: LibraryHeader = serde_json::from_slice(&bytes).with_context(|| {
+        format!(
+            "{} is not a library header (corrupt or cut short); it is left as it is: restore it, or build into \
+             another folder",
+            path.display()
         )
     })?;
-    let header: LibraryHeader =
-        serde_json::from_str(&text).with_context(|| format!("{} is not a library header", path.display()))?;
     header.check_format().with_context(|| path.display().to_string())?;
-    let mut runs = Vec::new();
+    let mut files = Vec::new();
     for p in &header.points {
         let path = run_path(dir, p.index);
-        if let Ok(text) = std::fs::read_to_string(&path) {
-            let run: LibraryRun =
-                serde_json::from_str(&text).with_context(|| format!("{} is not a library run", path.display()))?;
-            runs.push(run);
+        match std::fs::read(&path) {
+            Ok(bytes) => files.push((p.index, bytes)),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
         }
     }
-    Library::new(header, runs).with_context(|| format!("library {}", dir.display()))
+    Library::from_run_files(header, files).with_context(|| format!("library {}", dir.display()))
 }
 
-/// The library's network (the embedded standard case unless --network), checked against the header's name.
+/// [`read_library`], with a warning on standard error for every run file set aside (the readers: `library show`,
+/// `estimate`, `selftest`).
+pub fn load_library(dir: &Path) -> Result<Library> {
+    let library = read_library(dir)?;
+    for r in &library.rejected {
+        eprintln!(
+            "warning: {} {}: left out (`sphygmo library build` with the library's options runs it again)",
+            run_path(dir, r.index).display(),
+            r.problem
+        );
+    }
+    Ok(library)
+}
+
+/// The library's network (the embedded standard case unless --network), checked against the header: by name and
+/// content hash, or by name only, with a warning, for a version-1 library.
 pub fn library_network(arg: &NetworkArg, library: &Library) -> Result<Network> {
     let net = arg.load()?;
-    if net.description().name != library.header.network {
-        bail!(
-            "the library was built on the network \"{}\", not \"{}\": pass the same --network",
-            library.header.network,
-            net.description().name
+    let by_content = library.header.check_network(&net).context("pass the library's own network with --network")?;
+    if !by_content {
+        eprintln!(
+            "warning: the library was built by an older sphygmo (format version {}), which did not record its \
+             network's content: only the network's name, \"{}\", is checked",
+            library.header.version, library.header.network
         );
     }
     Ok(net)
@@ -129,6 +163,18 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
         bail!("--beats must be at least 2");
     }
     let net = args.network.load()?;
+    // The lock first: everything below reads or writes the folder.
+    ensure_dir(&args.out)?;
+    let (_lock, acquired) = BuildLock::acquire(&args.out)?;
+    if let Acquired::TakenOver { previous } = acquired {
+        eprintln!(
+            "warning: took over the lock {} of a library build that is no longer running ({}); its finished runs \
+             are kept",
+            BuildLock::path_in(&args.out).display(),
+            describe(&previous)
+        );
+    }
+    remove_partial_files(&args.out);
     let base = Parameters::nominal(net.description());
     let mut options =
         SolverOptions { cfl: args.cfl, steady_tolerance: args.tolerance, max_beats: args.beats, ..Default::default() };
@@ -154,8 +200,10 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
 
     ensure_dir(&args.out.join("runs"))?;
     let header_path = args.out.join("library.json");
+    // A header that exists is never overwritten: resumed if it matches, else the build stops (read_library names a
+    // corrupt one).
     if header_path.exists() {
-        let existing = load_library(&args.out)?;
+        let existing = read_library(&args.out)?;
         existing
             .header
             .compatible(&header)
@@ -163,7 +211,11 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
     } else {
         write_atomic(&header_path, (serde_json::to_string_pretty(&header)? + "\n").as_bytes())?;
     }
-    let done: Vec<usize> = load_library(&args.out)?.runs.iter().map(|r| r.index).collect();
+    let existing = read_library(&args.out)?;
+    for r in &existing.rejected {
+        eprintln!("warning: {} {}: set aside, to be run again", run_path(&args.out, r.index).display(), r.problem);
+    }
+    let done: Vec<usize> = existing.runs.iter().map(|r| r.index).collect();
     let mut todo: Vec<LibraryPoint> = header.points.iter().filter(|p| !done.contains(&p.index)).copied().collect();
     let remaining = todo.len();
     if let Some(k) = args.limit {
@@ -249,12 +301,14 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
 fn summary(library: &Library) -> String {
     let h = &library.header;
     let runs = &library.runs;
-    let converged = runs.iter().filter(|r| r.converged()).count();
-    let total_wall: f64 = runs.iter().map(|r| r.wall_s).sum();
+    let c = library.completeness();
+    // A fold from +0.0: the float `sum` of no runs is -0.0, which printed as "-0.0 s".
+    let total_wall = runs.iter().map(|r| r.wall_s).fold(0.0, |a, b| a + b);
     let mut s = format!(
         "library of {} points on \"{}\" ({:?} friction, {:?} wall, {:?} memory, CFL {}, steady to {}): {} run, \
-         {} converged, {} not steady, {} failed, {} missing; {:.1} s of runs in all ({:.2} s per run)\n",
-        h.points.len(),
+         {} converged, {} not steady, {} failed, {} missing, {} unreadable; {:.1} s of runs in all ({:.2} s per \
+         run)\n",
+        c.expected,
         h.network,
         h.physics.friction,
         h.physics.wall,
@@ -262,10 +316,11 @@ fn summary(library: &Library) -> String {
         h.physics.cfl,
         h.physics.steady_tolerance,
         runs.len(),
-        converged,
-        library.not_converged(),
-        library.failed(),
-        h.points.len() - runs.len(),
+        c.usable,
+        c.not_converged,
+        c.failed,
+        c.missing,
+        c.rejected,
         total_wall,
         total_wall / runs.len().max(1) as f64
     );
@@ -274,12 +329,38 @@ fn summary(library: &Library) -> String {
             s.push_str(&format!("  point {} failed: {reason}\n", r.index));
         }
     }
+    for r in &library.rejected {
+        s.push_str(&format!("  point {} unreadable: its file {}\n", r.index, r.problem));
+    }
     s
+}
+
+/// Remove the temporary files (`.NAME.partial-PID…`) that a killed build left in `dir` and `dir/runs`. Called with
+/// the lock held, so no other build is writing them; a file that cannot be removed is left (it is never read).
+fn remove_partial_files(dir: &Path) {
+    for d in [dir.to_path_buf(), dir.join("runs")] {
+        let Ok(entries) = std::fs::read_dir(&d) else { continue };
+        for e in entries.flatten() {
+            let name = e.file_name();
+            let name = name.to_string_lossy();
+            if name.starts_with('.') && name.contains(".partial-") {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
 }
 
 fn show(dir: &Path) -> Result<ExitCode> {
     let library = load_library(dir)?;
     print!("{}", summary(&library));
     println!("sites: {}", library.header.sites.join(", "));
+    match &library.header.network_hash {
+        Some(h) => println!("network content: {h}"),
+        None => println!(
+            "network content: not recorded (format version {}: estimate and selftest check the network by name \
+             only; a resume is refused)",
+            library.header.version
+        ),
+    }
     Ok(ExitCode::SUCCESS)
 }

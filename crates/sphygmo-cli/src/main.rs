@@ -4,6 +4,7 @@
 mod analyze_cmd;
 mod bench_cmd;
 mod benchmark_cmd;
+mod build_lock;
 mod estimate_cmd;
 mod import_cmd;
 mod library_cmd;
