@@ -163,7 +163,14 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
         bail!("--beats must be at least 2");
     }
     let net = args.network.load()?;
-    // The lock first: everything below reads or writes the folder.
+    let base = Parameters::nominal(net.description());
+    let mut options =
+        SolverOptions { cfl: args.cfl, steady_tolerance: args.tolerance, max_beats: args.beats, ..Default::default() };
+    args.physics.apply(&mut options, net.description())?;
+    let physics = LibraryPhysics::from_options(&options)?;
+    let (space, grid, criteria) = args.screened.resolve()?;
+    // The arguments checked, the lock before anything reads or writes the folder (and before the screening,
+    // so that a refused build stops at once).
     ensure_dir(&args.out)?;
     let (_lock, acquired) = BuildLock::acquire(&args.out)?;
     if let Acquired::TakenOver { previous } = acquired {
@@ -175,12 +182,6 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
         );
     }
     remove_partial_files(&args.out);
-    let base = Parameters::nominal(net.description());
-    let mut options =
-        SolverOptions { cfl: args.cfl, steady_tolerance: args.tolerance, max_beats: args.beats, ..Default::default() };
-    args.physics.apply(&mut options, net.description())?;
-    let physics = LibraryPhysics::from_options(&options)?;
-    let (space, grid, criteria) = args.screened.resolve()?;
 
     let started = Instant::now();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build()?;
