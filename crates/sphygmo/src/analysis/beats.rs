@@ -29,6 +29,9 @@
 use super::signal::{derivative, interp, lowpass, median, parabolic_vertex};
 use super::{check_dt, check_signal, AnalysisError};
 
+/// The refractory period (60/HRmax) must span at least this many samples.
+const MIN_REFRACTORY_SAMPLES: f64 = 4.0;
+
 /// Tuning of the beat detector. The defaults suit adult pressure waveforms from 30 to 200 bpm.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BeatOptions {
@@ -104,7 +107,9 @@ impl Beats {
 /// Detect the beats of a pressure record sampled every `dt` s. Needs at least two onsets (one complete beat).
 ///
 /// Errors: [`AnalysisError::TooShort`] (fewer than 16 samples, or shorter than two refractory periods),
-/// [`AnalysisError::NonFinite`], [`AnalysisError::InvalidParameter`], [`AnalysisError::NoBeats`].
+/// [`AnalysisError::NonFinite`], [`AnalysisError::InvalidParameter`], [`AnalysisError::NoBeats`],
+/// [`AnalysisError::SamplingTooCoarse`] (fewer than 4 samples per refractory period: 75 ms by default, which a
+/// time column in ms read as s exceeds), [`AnalysisError::NotFinite`] (values so large the slope overflows).
 pub fn detect_beats(pressure: &[f64], dt: f64, options: &BeatOptions) -> Result<Beats, AnalysisError> {
     let feet = find_feet(pressure, dt, options)?;
     if feet.len() < 2 {
@@ -132,12 +137,22 @@ pub(crate) struct Foot {
 pub(crate) fn find_feet(pressure: &[f64], dt: f64, options: &BeatOptions) -> Result<Vec<Foot>, AnalysisError> {
     check_dt(dt)?;
     options.check()?;
+    // The refractory period must span a few samples for the slope maxima and the tangent's window to mean
+    // anything; a coarser sampling is nearly always a time column in ms read as s.
+    let max_dt_s = 60.0 / options.max_heart_rate_bpm / MIN_REFRACTORY_SAMPLES;
+    if dt > max_dt_s {
+        return Err(AnalysisError::SamplingTooCoarse { what: "beat detection", dt_s: dt, max_dt_s });
+    }
     let refractory = (60.0 / options.max_heart_rate_bpm / dt).round().max(1.0) as usize;
-    check_signal("beat detection", pressure, 16.max(2 * refractory))?;
+    check_signal("beat detection", pressure, 16.max(refractory.saturating_mul(2)))?;
 
     let p = lowpass(pressure, dt, options.lowpass_hz);
     let d = derivative(&p, dt);
     let n = p.len();
+    // Values near f64::MAX overflow the filter or the differences; nothing below would mean anything.
+    if !(p.iter().all(|v| v.is_finite()) && d.iter().all(|v| v.is_finite())) {
+        return Err(AnalysisError::NotFinite { what: "beat detection (the filtered slope)" });
+    }
 
     // 1. Local maxima of the slope, thinned so that no two lie within one refractory period.
     let mut cand: Vec<usize> = (1..n - 1).filter(|&i| d[i] > 0.0 && d[i] > d[i - 1] && d[i] >= d[i + 1]).collect();
@@ -191,7 +206,8 @@ pub(crate) fn find_feet(pressure: &[f64], dt: f64, options: &BeatOptions) -> Res
     let mut feet = Vec::with_capacity(up.len());
     for (j, &k) in up.iter().enumerate() {
         let lo = k.saturating_sub(back).max(if j > 0 { up[j - 1] } else { 0 });
-        let (imin, pmin) = (lo..=k).map(|i| (i, p[i])).min_by(|a, b| a.1.total_cmp(&b.1)).expect("non-empty");
+        // lo ≤ k (the previous upstroke is earlier), so the range is never empty; k itself is the fallback.
+        let (imin, pmin) = (lo..=k).map(|i| (i, p[i])).min_by(|a, b| a.1.total_cmp(&b.1)).unwrap_or((k, p[k]));
         if imin < guard_start {
             // The minimum is at the start of the record: the record may begin in the middle of this upstroke, and
             // its foot may lie before the first sample. Not an onset.
@@ -203,11 +219,16 @@ pub(crate) fn find_feet(pressure: &[f64], dt: f64, options: &BeatOptions) -> Res
             continue;
         }
         // The tangent on the sharper copy, at its slope maximum nearest the detected one.
-        let half = refractory / 4;
-        let k2 = (k.saturating_sub(half)..(k + half).min(n - 1)).max_by(|&a, &b| d2[a].total_cmp(&d2[b])).unwrap();
+        // At least one sample each side, whatever the refractory period (a coarse record has a short one).
+        let half = (refractory / 4).max(1);
+        let k2 = (k.saturating_sub(half)..(k + half).min(n - 1)).max_by(|&a, &b| d2[a].total_cmp(&d2[b])).unwrap_or(k);
         let (s, slope) = parabolic_vertex(&d2, k2);
         let level = interp(&p2, s);
         let foot = (s - (level - pmin) / (slope * dt)).clamp(imin as f64, s);
+        if !foot.is_finite() {
+            // A zero slope on the sharper copy with the level at the minimum (0/0): no tangent, no foot.
+            continue;
+        }
         feet.push(Foot { foot_s: foot * dt, max_slope_s: s * dt, max_slope: slope });
     }
     Ok(feet)
@@ -310,5 +331,21 @@ mod tests {
             detect_beats(&one, dt, &BeatOptions::default()),
             Err(AnalysisError::NoBeats { found: 1, needed: 2, .. })
         ));
+    }
+
+    #[test]
+    fn coarse_or_overflowing_records_are_errors_not_panics() {
+        // A 1 kHz record whose time column was in ms: dt = 1 "s". It used to panic on an empty tangent window.
+        let p = measured(&Train::varying(8, 0.8, 0.0), &STANDARD, 1e-3, false, 0.0, 1);
+        let e = detect_beats(&p, 1.0, &BeatOptions::default()).unwrap_err();
+        assert!(matches!(e, AnalysisError::SamplingTooCoarse { .. }), "{e}");
+        assert!(e.to_string().contains("ms must be divided by 1000"), "{e}");
+        // Just fine enough (4 samples per 0.3 s refractory period): no panic, whatever it finds.
+        let _ = detect_beats(&p, 0.075, &BeatOptions::default());
+        // A pulse scaled to near f64::MAX: its slope overflows.
+        let huge: Vec<f64> = p.iter().map(|v| v * 1e306).collect();
+        assert!(matches!(detect_beats(&huge, 1e-3, &BeatOptions::default()), Err(AnalysisError::NotFinite { .. })));
+        // A tiny step makes the refractory period astronomically long in samples: too short, not an overflow.
+        assert!(matches!(detect_beats(&p, 1e-300, &BeatOptions::default()), Err(AnalysisError::TooShort { .. })));
     }
 }

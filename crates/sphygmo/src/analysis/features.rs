@@ -52,7 +52,7 @@
 
 use super::beats::{detect_beats, BeatOptions, Beats};
 use super::signal::{derivative, integrate, lowpass, parabolic_vertex, second_derivative};
-use super::{check_dt, check_signal, AnalysisError};
+use super::{check_dt, check_onsets, check_signal, AnalysisError};
 
 /// Tuning of the feature extraction. The defaults suit pressure sampled at 100 Hz or more.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -111,6 +111,24 @@ pub struct Features {
     pub time_to_notch_s: Option<f64>,
 }
 
+impl Features {
+    /// Every feature a finite number (the notch where there is one).
+    pub fn is_finite(&self) -> bool {
+        [
+            self.mean,
+            self.systolic,
+            self.diastolic,
+            self.pulse_pressure,
+            self.max_dpdt,
+            self.time_to_peak_s,
+            self.period_s,
+            self.time_to_notch_s.unwrap_or(0.0),
+        ]
+        .iter()
+        .all(|v| v.is_finite())
+    }
+}
+
 /// The features of one beat, with where it starts.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct BeatFeatures {
@@ -146,6 +164,8 @@ pub fn features_of_beats(
     check_dt(dt)?;
     options.check()?;
     check_signal("feature extraction", pressure, 16)?;
+    // Beats may come from elsewhere: onsets outside the record would index past its end.
+    check_onsets("feature extraction", &beats.onsets_s, pressure.len(), dt)?;
     let p = lowpass(pressure, dt, options.lowpass_hz);
     let d = derivative(&p, dt);
     let pn = lowpass(pressure, dt, options.notch_lowpass_hz);
@@ -163,11 +183,12 @@ pub fn features_of_beats(
         let period_s = w[1] - w[0];
         let mean = integrate(pressure, a, b) / (b - a);
 
-        let kmax = (ia..=ib).max_by(|&x, &y| p[x].total_cmp(&p[y])).expect("non-empty");
+        // ia < ib and kmax lies in ia..=ib, so none of these ranges is empty; the fallbacks are never taken.
+        let kmax = (ia..=ib).max_by(|&x, &y| p[x].total_cmp(&p[y])).unwrap_or(ia);
         let (s_peak, systolic) = parabolic_vertex(&p, kmax);
-        let kmin = (kmax..=ib).min_by(|&x, &y| p[x].total_cmp(&p[y])).expect("non-empty");
+        let kmin = (kmax..=ib).min_by(|&x, &y| p[x].total_cmp(&p[y])).unwrap_or(ib);
         let (_, diastolic) = parabolic_vertex(&p, kmin);
-        let kslope = (ia..=kmax).max_by(|&x, &y| d[x].total_cmp(&d[y])).expect("non-empty");
+        let kslope = (ia..=kmax).max_by(|&x, &y| d[x].total_cmp(&d[y])).unwrap_or(ia);
         let (_, max_dpdt) = parabolic_vertex(&d, kslope);
 
         let end = ((a + options.notch_window * (b - a)).floor() as usize).min(ib);
@@ -189,6 +210,10 @@ pub fn features_of_beats(
     }
     if out.is_empty() {
         return Err(AnalysisError::NoBeats { what: "feature extraction", found: beats.onsets_s.len(), needed: 2 });
+    }
+    // Finite input can still overflow (values near f64::MAX): no feature may come back as inf or NaN.
+    if !out.iter().all(|b| b.features.is_finite()) {
+        return Err(AnalysisError::NotFinite { what: "feature extraction" });
     }
     let mean = mean_features(&out);
     Ok(FeatureSet { beats: out, mean })
@@ -443,5 +468,19 @@ mod tests {
             extract_features(&p, 1e-3, &o),
             Err(AnalysisError::InvalidParameter { name: "notch_window", .. })
         ));
+    }
+
+    #[test]
+    fn beats_that_do_not_fit_the_record_are_refused() {
+        let dt = 1e-3;
+        let p = measured(&Train::varying(6, 0.8, 0.0), &STANDARD, dt, false, 0.0, 1);
+        let mut beats = detect_beats(&p, dt, &BeatOptions::default()).unwrap();
+        beats.onsets_s[2] = 1e9;
+        let e = features_of_beats(&p, dt, &beats, &FeatureOptions::default()).unwrap_err();
+        assert!(matches!(e, AnalysisError::BadOnsets { index: 2, .. }), "{e}");
+        beats.onsets_s[2] = f64::NAN;
+        assert!(features_of_beats(&p, dt, &beats, &FeatureOptions::default()).is_err());
+        beats.onsets_s[2] = beats.onsets_s[1];
+        assert!(features_of_beats(&p, dt, &beats, &FeatureOptions::default()).is_err());
     }
 }

@@ -159,6 +159,13 @@ impl ImpedanceAnalyzer {
                 flow_amplitude: qa,
             });
         }
+        // Values near f64::MAX overflow the transform (the amplitudes come back inf or NaN). A harmonic the flow
+        // lacks exactly may still have an infinite modulus: that is its true value, kept.
+        if !(fundamental_hz.is_finite()
+            && out.iter().all(|h| h.pressure_amplitude.is_finite() && h.flow_amplitude.is_finite()))
+        {
+            return Err(AnalysisError::NotFinite { what: "impedance" });
+        }
         Ok(ImpedanceSpectrum { fundamental_hz, harmonics: out })
     }
 }

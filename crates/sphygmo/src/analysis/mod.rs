@@ -9,7 +9,9 @@
 //! - [`separation`]: forward and backward pressure and flow waves by Li's time-domain method, equations
 //!   (3.2.7)–(3.2.12), with Z0 from the early-systolic upstroke (Figures 3.21–3.22);
 //! - [`pwv`]: foot-to-foot pulse wave velocity between two sites;
-//! - [`hemodynamics`]: cardiac output, stroke volume, ejection fraction and site pressures of a recorded beat.
+//! - [`hemodynamics`]: cardiac output, stroke volume, ejection fraction and site pressures of a recorded beat;
+//! - [`record`]: plausibility of a measured record before it is analysed: a time column in seconds (not ms), a
+//!   pressure in mmHg (not kPa, Pa, or negative), and whether the beats found are regular and alike.
 //!
 //! Conventions. Signals are slices sampled uniformly every `dt` seconds (time is always in seconds: beat
 //! detection's physiological defaults, such as the highest heart rate, are stated in s and bpm). Pressure and flow
@@ -23,6 +25,7 @@ pub mod features;
 pub mod hemodynamics;
 pub mod impedance;
 pub mod pwv;
+pub mod record;
 pub mod separation;
 mod signal;
 #[cfg(test)]
@@ -66,6 +69,31 @@ pub enum AnalysisError {
          median period): are the two columns the same pulse at two sites, proximal first?"
     )]
     NoPairedFeet { max_delay_s: f64 },
+    /// The sampling is too coarse for the analysis: a beat would span only a few samples. A time column in
+    /// milliseconds read as seconds looks exactly like this.
+    #[error(
+        "{what}: a sampling interval of {dt_s} s ({rate_hz:.3} Hz) is too coarse: the analysis needs at most \
+         {max_dt_s} s ({min_rate_hz:.0} Hz or more) between samples; is the time in seconds (a time column in ms \
+         must be divided by 1000)?",
+        rate_hz = 1.0 / .dt_s,
+        min_rate_hz = 1.0 / .max_dt_s
+    )]
+    SamplingTooCoarse { what: &'static str, dt_s: f64, max_dt_s: f64 },
+    /// The values are so large that their differences or sums overflow (or a result is not a finite number).
+    #[error(
+        "{what}: the result is not a finite number (values too large for their differences to be computed, or \
+         a degenerate signal); is the column in the right unit?"
+    )]
+    NotFinite { what: &'static str },
+    /// The beats given to an analysis do not fit the signal (onsets not increasing, or outside the record).
+    #[error("{what}: beat onset {index} at {onset_s} s does not fit a record of {duration_s} s with increasing onsets")]
+    BadOnsets { what: &'static str, index: usize, onset_s: f64, duration_s: f64 },
+    /// The time column is not a usable time axis in seconds (see [`record::check_time`]).
+    #[error("{0}")]
+    Time(record::TimeProblem),
+    /// The pressure is not plausibly an arterial pressure in mmHg (see [`record::check_pressure_mmhg`]).
+    #[error("{0}")]
+    Pressure(record::PressureProblem),
 }
 
 /// Check a signal: at least `needed` samples, every sample finite.
@@ -75,6 +103,18 @@ pub(crate) fn check_signal(what: &'static str, x: &[f64], needed: usize) -> Resu
     }
     if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
         return Err(AnalysisError::NonFinite { what, index, value });
+    }
+    Ok(())
+}
+
+/// Check beat onsets supplied with a signal of `n` samples every `dt` s: finite, increasing, within the record.
+pub(crate) fn check_onsets(what: &'static str, onsets_s: &[f64], n: usize, dt: f64) -> Result<(), AnalysisError> {
+    let duration_s = n.saturating_sub(1) as f64 * dt;
+    for (index, &onset_s) in onsets_s.iter().enumerate() {
+        let increasing = index == 0 || onset_s > onsets_s[index - 1];
+        if !(onset_s.is_finite() && (0.0..=duration_s).contains(&onset_s) && increasing) {
+            return Err(AnalysisError::BadOnsets { what, index, onset_s, duration_s });
+        }
     }
     Ok(())
 }

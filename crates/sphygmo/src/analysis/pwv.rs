@@ -101,7 +101,11 @@ pub fn pulse_wave_velocity(
         });
     }
     let transit = foot_to_foot_delay(proximal, distal, dt, options)?;
-    Ok(PulseWaveVelocity { velocity: distance / transit.mean_s, transit })
+    let velocity = distance / transit.mean_s;
+    if !velocity.is_finite() {
+        return Err(AnalysisError::NotFinite { what: "pulse wave velocity" });
+    }
+    Ok(PulseWaveVelocity { velocity, transit })
 }
 
 #[cfg(test)]

@@ -29,7 +29,7 @@
 
 use super::beats::{detect_beats, BeatOptions, Beats};
 use super::signal::{lowpass, median};
-use super::{check_dt, check_signal, AnalysisError};
+use super::{check_dt, check_onsets, check_signal, AnalysisError};
 
 /// Tuning of the separation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -91,6 +91,8 @@ pub fn characteristic_impedance(
     options: &SeparationOptions,
 ) -> Result<Vec<f64>, AnalysisError> {
     check_inputs(pressure, flow, dt)?;
+    // Beats may come from elsewhere: onsets out of order or outside the record would index past its ends.
+    check_onsets("wave separation", &beats.onsets_s, pressure.len(), dt)?;
     let f = options.upstroke_fraction;
     if !(f > 0.0 && f <= 1.0) {
         return Err(AnalysisError::InvalidParameter {
@@ -176,6 +178,16 @@ pub fn separate(
         })
         .collect();
     let reflection_magnitude = reflection_per_beat.iter().sum::<f64>() / reflection_per_beat.len() as f64;
+    // A forward wave without amplitude (0/0), or values so large that P ± Z0·Q overflows: no result.
+    let finite = |x: &[f64]| x.iter().all(|v| v.is_finite());
+    if !(reflection_magnitude.is_finite()
+        && finite(&p_forward)
+        && finite(&p_backward)
+        && finite(&q_forward)
+        && finite(&q_backward))
+    {
+        return Err(AnalysisError::NotFinite { what: "wave separation" });
+    }
     Ok(Separation {
         z0,
         z0_per_beat,

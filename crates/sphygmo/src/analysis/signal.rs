@@ -101,7 +101,12 @@ pub(crate) fn parabolic_vertex(y: &[f64], k: usize) -> (f64, f64) {
 
 /// Linear interpolation at a fractional index (clamped to the signal).
 pub(crate) fn interp(x: &[f64], s: f64) -> f64 {
-    let last = x.len() - 1;
+    let Some(last) = x.len().checked_sub(1) else {
+        return f64::NAN;
+    };
+    if s.is_nan() {
+        return f64::NAN;
+    }
     if s <= 0.0 {
         return x[0];
     }
@@ -127,11 +132,14 @@ pub(crate) fn integrate(x: &[f64], a: f64, b: f64) -> f64 {
     sum + (b - ib as f64) * 0.5 * (x[ib] + interp(x, b))
 }
 
-/// Median of a non-empty slice (NaN-free).
+/// Median of a slice (NaN-free); NaN for an empty one, which callers' finiteness checks then catch.
 pub(crate) fn median(v: &[f64]) -> f64 {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
     let n = s.len();
+    if n == 0 {
+        return f64::NAN;
+    }
     if n % 2 == 1 {
         s[n / 2]
     } else {
