@@ -1,11 +1,19 @@
 //! `sphygmo analyze …`: waveform analysis of CSV records: input impedance, wave separation, pulse wave velocity and
 //! pulse features. Units at this edge: time in s, pressure in mmHg, flow in ml/s (the simulator's CSV columns);
 //! impedances in PRU (mmHg·s/ml) and dyn·s/cm⁵. The analysis itself is the library's `sphygmo::analysis`.
+//!
+//! Checks before any analysis: the time column must be in seconds (a column in ms is named as such), a pressure
+//! column in mmHg must look like an arterial pressure in mmHg (not kPa, Pa, or negative); beats that are
+//! irregular or unlike each other give a warning on standard error. Output files (`impedance`, `separate`) go
+//! beside the input file unless `--out DIR`; an existing output is never replaced without `--force`. Every file
+//! is written to a temporary name and renamed; with `--plot` the plots are drawn first, and the CSV is moved into
+//! place last, so a failed plot leaves no CSV that looks complete.
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
-use sphygmo::analysis::beats::{detect_beats, BeatOptions};
-use sphygmo::analysis::features::{extract_features, FeatureOptions, Features};
+use sphygmo::analysis::beats::{detect_beats, BeatOptions, Beats};
+use sphygmo::analysis::features::{features_of_beats, FeatureOptions, Features};
+use sphygmo::analysis::record::assess_beats;
 use sphygmo::analysis::impedance::input_impedance;
 use sphygmo::analysis::pwv::pulse_wave_velocity;
 use sphygmo::analysis::separation::{separate, SeparationOptions};
@@ -15,7 +23,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use crate::output::write_atomic;
+use crate::output::{commit_all, refuse_existing, temp_sibling};
 use crate::plot::{line_plot, Panel, Series};
 use crate::waveform_csv::Waveforms;
 
@@ -112,9 +120,12 @@ pub struct PairArgs {
 
 #[derive(Args)]
 pub struct OutArgs {
-    /// Folder for the output files (created if missing).
-    #[arg(long, default_value = ".", value_name = "DIR")]
-    pub out: PathBuf,
+    /// Folder for the output files (created if missing); default: the input file's folder.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Overwrite existing output files (without it, an existing output is an error naming the file).
+    #[arg(long)]
+    pub force: bool,
     /// Also plot the result, as PNG and SVG beside the CSV.
     #[arg(long)]
     pub plot: bool,
@@ -168,10 +179,103 @@ impl Pair {
     fn site(&self) -> &str {
         self.pressure_col.strip_suffix(PRESSURE_SUFFIX).unwrap_or(&self.pressure_col)
     }
-    /// "FILE-stem_SITE_what" in the output folder.
-    fn output_stem(&self, out: &Path, what: &str) -> PathBuf {
-        let stem = self.csv.path().file_stem().map_or("record".into(), |s| s.to_string_lossy().into_owned());
-        out.join(format!("{stem}_{}_{what}", self.site()))
+    /// The output files "FILE-stem_SITE_what.csv" (and .png, .svg with --plot), checked not to exist.
+    fn outputs(&self, out: &OutArgs, what: &str) -> Result<Outputs> {
+        Outputs::new(self.csv.path(), self.site(), what, out)
+    }
+}
+
+/// Where one analysis writes: `{stem}_{site}_{what}.csv`, and `.png`, `.svg` with `--plot`, in `--out DIR` or
+/// beside the input file.
+struct Outputs {
+    dir: PathBuf,
+    name: String,
+    plot: bool,
+}
+
+impl Outputs {
+    fn new(input: &Path, site: &str, what: &str, out: &OutArgs) -> Result<Outputs> {
+        let dir = match &out.out {
+            Some(d) => d.clone(),
+            None => match input.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+                _ => PathBuf::from("."),
+            },
+        };
+        let stem = input.file_stem().map_or("record".into(), |s| s.to_string_lossy().into_owned());
+        // The site comes from a column name in the file: keep it to a plain file-name part (no `/`, no `..`).
+        let site: String =
+            site.chars().map(|c| if c.is_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect();
+        let o = Outputs { dir, name: format!("{stem}_{site}_{what}"), plot: out.plot };
+        let files = o.files();
+        if files.iter().any(|f| same_file(f, input)) {
+            bail!("the output {} would replace the input file: choose another --out", files[0].display());
+        }
+        refuse_existing(&files, out.force)?;
+        Ok(o)
+    }
+
+    fn csv(&self) -> PathBuf {
+        self.dir.join(format!("{}.csv", self.name))
+    }
+
+    /// CSV first, then the plots if asked.
+    fn files(&self) -> Vec<PathBuf> {
+        let mut v = vec![self.csv()];
+        if self.plot {
+            v.push(self.dir.join(format!("{}.png", self.name)));
+            v.push(self.dir.join(format!("{}.svg", self.name)));
+        }
+        v
+    }
+
+    /// Write the CSV text and, with `--plot`, the plots that `plot` draws at a stem it is given: everything to
+    /// temporary names first, then moved into place, the CSV last. A plot that fails leaves nothing behind.
+    fn write(&self, csv_text: &str, plot: impl FnOnce(&Path) -> Result<[PathBuf; 2]>) -> Result<Vec<PathBuf>> {
+        std::fs::create_dir_all(&self.dir)
+            .with_context(|| format!("cannot create the output folder {}", self.dir.display()))?;
+        let files = self.files();
+        let mut moves = Vec::new();
+        if self.plot {
+            // A hidden stem without an extension: the plotter appends .png and .svg to it.
+            let temp_stem = self.dir.join(format!(".{}-partial-{}", self.name, std::process::id()));
+            let drawn = plot(&temp_stem);
+            let temps = [temp_stem.with_extension("png"), temp_stem.with_extension("svg")];
+            if let Err(e) = drawn {
+                for t in &temps {
+                    let _ = std::fs::remove_file(t);
+                }
+                return Err(e.context(format!("the plot failed, so {} was not written either", files[0].display())));
+            }
+            moves.push((temps[0].clone(), files[1].clone()));
+            moves.push((temps[1].clone(), files[2].clone()));
+        }
+        let temp_csv = temp_sibling(&files[0]);
+        if let Err(e) = std::fs::write(&temp_csv, csv_text) {
+            let _ = std::fs::remove_file(&temp_csv);
+            for (t, _) in &moves {
+                let _ = std::fs::remove_file(t);
+            }
+            return Err(e).with_context(|| format!("cannot write {}", files[0].display()));
+        }
+        moves.push((temp_csv, files[0].clone()));
+        commit_all(&moves)?;
+        Ok(files)
+    }
+}
+
+/// Whether two paths name the same existing file.
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
+}
+
+/// Print the warnings about the beats found (irregular, unlike each other) on standard error.
+fn warn_beats(file: &str, column: &str, pressure: &[f64], dt: f64, beats: &Beats) {
+    for w in assess_beats(pressure, dt, beats) {
+        eprintln!("warning: {file}: column '{column}': {w}");
     }
 }
 
@@ -199,6 +303,7 @@ fn read_pair(args: &PairArgs) -> Result<Pair> {
     };
     let sampling = csv.sampling(&args.time, MIN_ROWS)?;
     let pressure = csv.column(&pressure_col)?;
+    csv.check_mmhg(&pressure_col, &pressure)?;
     let flow = csv.column(&flow_col)?;
     Ok(Pair { csv, pressure_col, flow_col, t0: sampling.t0, dt: sampling.dt, pressure, flow })
 }
@@ -209,19 +314,18 @@ fn default_column(csv: &Waveforms, suffix: &str, flag: &str) -> Result<String> {
         .with_context(|| format!("{}: no column ends in {suffix}; name one with {flag} COL", csv.path().display()))
 }
 
-fn create_out(out: &OutArgs) -> Result<()> {
-    std::fs::create_dir_all(&out.out).with_context(|| format!("cannot create the output folder {}", out.out.display()))
-}
-
 fn impedance(args: &PairArgs, out: &OutArgs, harmonics: usize) -> Result<()> {
     let mut o = String::new();
     let pair = read_pair(args)?;
     let file = pair.csv.path().display().to_string();
     let beats = detect_beats(&pair.pressure, pair.dt, &BeatOptions::default())
         .with_context(|| format!("{file}: column '{}'", pair.pressure_col))?;
-    // Onset of the first beat to onset of the last: a whole number of beats.
-    let i0 = (beats.onsets_s[0] / pair.dt).round() as usize;
-    let i1 = ((beats.onsets_s[beats.onsets_s.len() - 1] / pair.dt).round() as usize).min(pair.pressure.len());
+    let outputs = pair.outputs(out, "impedance")?;
+    warn_beats(&file, &pair.pressure_col, &pair.pressure, pair.dt, &beats);
+    // Onset of the first beat to onset of the last: a whole number of beats (detection gives at least two onsets).
+    let (first, last) = (beats.onsets_s.first().copied().unwrap_or(0.0), beats.onsets_s.last().copied().unwrap_or(0.0));
+    let i1 = ((last / pair.dt).round() as usize).min(pair.pressure.len());
+    let i0 = ((first / pair.dt).round() as usize).min(i1);
     let z = input_impedance(&pair.pressure[i0..i1], &pair.flow[i0..i1], pair.dt, beats.count(), harmonics)
         .with_context(|| format!("{file}: impedance from '{}' and '{}'", pair.pressure_col, pair.flow_col))?;
 
@@ -250,12 +354,9 @@ fn impedance(args: &PairArgs, out: &OutArgs, harmonics: usize) -> Result<()> {
             h.flow_amplitude
         );
     }
-    create_out(out)?;
-    let stem = pair.output_stem(&out.out, "impedance");
-    let csv_path = stem.with_extension("csv");
-    write_atomic(&csv_path, text.as_bytes())?;
-
-    let z0 = &z.harmonics[0];
+    let Some(z0) = z.harmonics.first() else {
+        bail!("{file}: no harmonic of the heart rate below the Nyquist frequency");
+    };
     outln!(
         o,
         "input impedance at {}: pressure '{}', flow '{}', {} beats ({ta:.3}-{tb:.3} s), heart rate {:.1} bpm",
@@ -277,22 +378,23 @@ fn impedance(args: &PairArgs, out: &OutArgs, harmonics: usize) -> Result<()> {
             h.phase_rad.to_degrees()
         );
     }
-    outln!(o, "wrote {}", csv_path.display());
-    if out.plot {
-        let f: Vec<f64> = z.harmonics.iter().map(|h| h.frequency_hz).collect();
-        let modulus: Vec<f64> = z.harmonics.iter().map(|h| h.modulus).collect();
-        let phase: Vec<f64> = z.harmonics.iter().map(|h| h.phase_rad.to_degrees()).collect();
-        let files = line_plot(
-            &stem,
-            &format!("Input impedance at {} ({} beats, {:.0} bpm)", pair.site(), beats.count(), beats.heart_rate_bpm()),
+    let f: Vec<f64> = z.harmonics.iter().map(|h| h.frequency_hz).collect();
+    let modulus: Vec<f64> = z.harmonics.iter().map(|h| h.modulus).collect();
+    let phase: Vec<f64> = z.harmonics.iter().map(|h| h.phase_rad.to_degrees()).collect();
+    let title =
+        format!("Input impedance at {} ({} beats, {:.0} bpm)", pair.site(), beats.count(), beats.heart_rate_bpm());
+    let files = outputs.write(&text, |stem| {
+        line_plot(
+            stem,
+            &title,
             "frequency (Hz)",
             &[
                 Panel::new("modulus |Z| (PRU = mmHg·s/ml)", vec![Series::with_markers("|Z|", f.clone(), modulus)]),
                 Panel::new("phase (degrees)", vec![Series::with_markers("phase of P − phase of Q", f, phase)]),
             ],
-        )?;
-        outln!(o, "wrote {} and {}", files[0].display(), files[1].display());
-    }
+        )
+    })?;
+    report_written(&mut o, &files);
     emit(&o)
 }
 
@@ -303,6 +405,8 @@ fn separation(args: &PairArgs, out: &OutArgs, z0: Option<f64>, upstroke_fraction
     let options = SeparationOptions { z0, upstroke_fraction, ..SeparationOptions::default() };
     let s = separate(&pair.pressure, &pair.flow, pair.dt, &options)
         .with_context(|| format!("{file}: separation of '{}' and '{}'", pair.pressure_col, pair.flow_col))?;
+    let outputs = pair.outputs(out, "separation")?;
+    warn_beats(&file, &pair.pressure_col, &pair.pressure, pair.dt, &s.beats);
 
     let z0_line = if s.z0_per_beat.is_empty() {
         format!("Z0 = {:.5} PRU ({:.2} dyn·s/cm⁵), as given", s.z0, pru_to_cgs(s.z0))
@@ -336,18 +440,14 @@ fn separation(args: &PairArgs, out: &OutArgs, z0: Option<f64>, upstroke_fraction
             pair.pressure[i], s.p_forward[i], s.p_backward[i], pair.flow[i], s.q_forward[i], s.q_backward[i]
         );
     }
-    create_out(out)?;
-    let stem = pair.output_stem(&out.out, "separation");
-    let csv_path = stem.with_extension("csv");
-    write_atomic(&csv_path, text.as_bytes())?;
     outln!(o, "wave separation at {}: pressure '{}', flow '{}'", pair.site(), pair.pressure_col, pair.flow_col);
     outln!(o, "{z0_line}");
     outln!(o, "{gamma_line}");
-    outln!(o, "wrote {}", csv_path.display());
-    if out.plot {
-        let files = line_plot(
-            &stem,
-            &format!("Forward and backward waves at {} (Z0 = {:.4} PRU)", pair.site(), s.z0),
+    let title = format!("Forward and backward waves at {} (Z0 = {:.4} PRU)", pair.site(), s.z0);
+    let files = outputs.write(&text, |stem| {
+        line_plot(
+            stem,
+            &title,
             "time (s)",
             &[
                 Panel::new(
@@ -367,9 +467,9 @@ fn separation(args: &PairArgs, out: &OutArgs, z0: Option<f64>, upstroke_fraction
                     ],
                 ),
             ],
-        )?;
-        outln!(o, "wrote {} and {}", files[0].display(), files[1].display());
-    }
+        )
+    })?;
+    report_written(&mut o, &files);
     emit(&o)
 }
 
@@ -409,8 +509,26 @@ fn features(path: &Path, column: Option<&str>, format: Format, time: &str) -> Re
     };
     let sampling = csv.sampling(time, MIN_ROWS)?;
     let x = csv.column(&col)?;
-    let set = extract_features(&x, sampling.dt, &FeatureOptions::default())
-        .with_context(|| format!("{}: column '{col}'", path.display()))?;
+    if col.ends_with("_mmhg") {
+        csv.check_mmhg(&col, &x)?;
+    }
+    let file = path.display().to_string();
+    let options = FeatureOptions::default();
+    // As extract_features does, in two steps: the beats are checked for regularity too.
+    let beats = detect_beats(&x, sampling.dt, &options.beats).with_context(|| format!("{file}: column '{col}'"))?;
+    let set = features_of_beats(&x, sampling.dt, &beats, &options).with_context(|| format!("{file}: column '{col}'"))?;
+    warn_beats(&file, &col, &x, sampling.dt, &beats);
+    // Onsets as times of the file (a declared periodic beat is analysed repeated: folded back into its period).
+    let onset = |b: &sphygmo::analysis::features::BeatFeatures| csv.file_time(&sampling, b.onset_s);
+    if let Some(b) = set.beats.iter().find(|b| !(sampling.t0..=sampling.end()).contains(&onset(b))) {
+        bail!(
+            "{file}: column '{col}': internal error: a beat onset at {} s lies outside the file's time span \
+             ({} to {} s)",
+            onset(b),
+            sampling.t0,
+            sampling.end()
+        );
+    }
     let unit = ["mmhg", "cm_s", "ml_s"].into_iter().find(|u| col.ends_with(&format!("_{u}"))).unwrap_or("unit");
     match format {
         Format::Json => {
@@ -419,7 +537,7 @@ fn features(path: &Path, column: Option<&str>, format: Format, time: &str) -> Re
                 .iter()
                 .map(|b| {
                     let mut v = serde_json::to_value(b).expect("features serialize");
-                    v["onset_s"] = serde_json::json!(b.onset_s + sampling.t0);
+                    v["onset_s"] = serde_json::json!(onset(b));
                     v
                 })
                 .collect();
@@ -439,12 +557,22 @@ fn features(path: &Path, column: Option<&str>, format: Format, time: &str) -> Re
                  max_dpdt_{unit}_per_s,time_to_peak_s,time_to_notch_s"
             );
             for (i, b) in set.beats.iter().enumerate() {
-                outln!(o, "{},{:.4},{}", i + 1, b.onset_s + sampling.t0, feature_cells(&b.features));
+                outln!(o, "{},{:.4},{}", i + 1, onset(b), feature_cells(&b.features));
             }
             outln!(o, "mean,,{}", feature_cells(&set.mean));
         }
     }
     emit(&o)
+}
+
+/// "wrote A" or "wrote A, B and C".
+fn report_written(o: &mut String, files: &[PathBuf]) {
+    let names: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+    match names.split_last() {
+        Some((last, [])) => outln!(o, "wrote {last}"),
+        Some((last, rest)) => outln!(o, "wrote {} and {last}", rest.join(", ")),
+        None => {}
+    }
 }
 
 fn feature_cells(f: &Features) -> String {

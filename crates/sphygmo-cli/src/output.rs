@@ -39,3 +39,31 @@ pub fn ensure_dir(dir: &Path) -> Result<()> {
 pub fn column_prefix(name: &str) -> String {
     name.trim().replace(char::is_whitespace, "_")
 }
+
+/// Refuse to replace any of `paths` that exists, unless `force`: the error names the first one.
+pub fn refuse_existing(paths: &[PathBuf], force: bool) -> Result<()> {
+    if force {
+        return Ok(());
+    }
+    match paths.iter().find(|p| p.exists()) {
+        Some(p) => anyhow::bail!(
+            "{} already exists: pass --force to overwrite it, or --out DIR to write elsewhere",
+            p.display()
+        ),
+        None => Ok(()),
+    }
+}
+
+/// Move finished temporary files into place, in order (put the file whose presence means "complete" last). If a
+/// move fails, the temporary files not yet moved are removed.
+pub fn commit_all(moves: &[(PathBuf, PathBuf)]) -> Result<()> {
+    for (i, (temp, path)) in moves.iter().enumerate() {
+        if let Err(e) = commit(temp, path) {
+            for (t, _) in &moves[i + 1..] {
+                let _ = std::fs::remove_file(t);
+            }
+            return Err(e);
+        }
+    }
+    Ok(())
+}

@@ -7,9 +7,18 @@
 //!
 //! A file may declare itself one period of a periodic signal with a comment `# periodic_beat_s = T` (the
 //! simulator writes one, for its one steady beat). Its signal columns are then analysed as three repetitions of
-//! the beat, so that beat detection sees the beat's foot at both ends.
+//! the beat, so that beat detection sees the beat's foot at both ends; [`Waveforms::file_time`] maps a time in
+//! the repeated signal back into the file's own span.
+//!
+//! Hostile input is an error, never a panic: an empty file, a header only, ragged rows, binary junk (not UTF-8),
+//! non-numeric or non-finite cells are named with their row and line; a UTF-8 byte-order mark is dropped. The
+//! time column is checked by the library's [`sphygmo::analysis::record::check_time`] (increasing, uniform, in
+//! seconds: a column in ms is named as such), and a pressure column claimed to be in mmHg by
+//! [`sphygmo::analysis::record::check_pressure_mmhg`] (not kPa, Pa or negative). The text is parsed by
+//! [`Waveforms::parse`], which touches no file (the fuzz tests call it directly).
 
 use anyhow::{bail, Context, Result};
+use sphygmo::analysis::record::{check_pressure_mmhg, check_time, TimeProblem};
 use std::path::{Path, PathBuf};
 
 /// A CSV file's header and rows, as text until a column is asked for.
@@ -32,22 +41,35 @@ fn declared_period(text: &str) -> Option<f64> {
         .filter(|t: &f64| t.is_finite() && *t > 0.0)
 }
 
-/// A checked time column: uniform sampling from `t0` every `dt` seconds.
+/// A checked time column: uniform sampling from `t0` every `dt` seconds, over the file's `rows`.
 #[derive(Debug, Clone, Copy)]
 pub struct Sampling {
     pub t0: f64,
     pub dt: f64,
+    pub rows: usize,
 }
 
-/// Sampling steps may differ from their mean by this fraction (CSV values are rounded when printed).
-const UNIFORM_TOLERANCE: f64 = 0.01;
+impl Sampling {
+    /// Time of the file's last row (s).
+    pub fn end(&self) -> f64 {
+        self.t0 + self.rows.saturating_sub(1) as f64 * self.dt
+    }
+}
+
+const UTF8_BOM: &[u8] = b"\xEF\xBB\xBF";
 
 impl Waveforms {
     pub fn read(path: &Path) -> Result<Waveforms> {
         let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+        Waveforms::parse(path, &bytes)
+    }
+
+    /// Parse a file's bytes; `path` names it in messages (nothing is read from it).
+    pub fn parse(path: &Path, bytes: &[u8]) -> Result<Waveforms> {
+        // A spreadsheet's UTF-8 byte-order mark would otherwise become part of the first column's name.
+        let bytes = bytes.strip_prefix(UTF8_BOM).unwrap_or(bytes);
         let periodic_beat_s = declared_period(&String::from_utf8_lossy(&bytes[..bytes.len().min(4096)]));
-        let mut reader =
-            csv::ReaderBuilder::new().comment(Some(b'#')).trim(csv::Trim::All).from_reader(bytes.as_slice());
+        let mut reader = csv::ReaderBuilder::new().comment(Some(b'#')).trim(csv::Trim::All).from_reader(bytes);
         let headers: Vec<String> = reader
             .headers()
             .with_context(|| format!("{}: cannot read the header row", path.display()))?
@@ -132,38 +154,42 @@ impl Waveforms {
     }
 
     /// The time column, checked: at least `min_rows` rows, strictly increasing, uniformly sampled (steps within
-    /// 1 % of the mean step).
+    /// 1 % of the mean step), in seconds (a step of at most 20 ms; a column in ms is named as such).
     pub fn sampling(&self, name: &str, min_rows: usize) -> Result<Sampling> {
         if self.rows.len() < min_rows {
             bail!("{}: {} data row(s); this analysis needs at least {min_rows}", self.path.display(), self.rows.len());
         }
         let t = self.raw_column(name)?;
-        let line = |i: usize| self.rows[i].0;
-        for i in 1..t.len() {
-            if t[i] <= t[i - 1] {
-                bail!(
-                    "{}: time column '{name}' is not increasing at data row {} (line {}): {} s after {} s",
-                    self.path.display(),
-                    i + 1,
-                    line(i),
-                    t[i],
-                    t[i - 1]
-                );
-            }
+        let line = |i: usize| self.rows.get(i).map_or(0, |r| r.0);
+        let file = self.path.display();
+        match check_time(&t, min_rows) {
+            Ok(s) => Ok(Sampling { t0: s.t0_s, dt: s.dt_s, rows: s.samples }),
+            Err(TimeProblem::NotIncreasing { index, value, previous }) => bail!(
+                "{file}: time column '{name}' is not increasing at data row {} (line {}): {value} s after {previous} s",
+                index + 1,
+                line(index)
+            ),
+            Err(TimeProblem::NotUniform { index, step_s, mean_step_s }) => bail!(
+                "{file}: time column '{name}' is not uniformly sampled at data row {} (line {}): a step of {step_s} s \
+                 where the mean step is {mean_step_s} s; resample the record to a uniform step",
+                index + 1,
+                line(index)
+            ),
+            Err(e) => bail!("{file}: '{name}': {e}"),
         }
-        let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-        for i in 1..t.len() {
-            let step = t[i] - t[i - 1];
-            if (step - dt).abs() > UNIFORM_TOLERANCE * dt {
-                bail!(
-                    "{}: time column '{name}' is not uniformly sampled at data row {} (line {}): a step of {step} s \
-                     where the mean step is {dt} s; resample the record to a uniform step",
-                    self.path.display(),
-                    i + 1,
-                    line(i)
-                );
-            }
+    }
+
+    /// Check that a column claimed to be in mmHg is plausibly an arterial pressure in mmHg.
+    pub fn check_mmhg(&self, name: &str, values: &[f64]) -> Result<()> {
+        check_pressure_mmhg(name, values).map(|_| ()).with_context(|| self.path.display().to_string())
+    }
+
+    /// A time `t` (s from the first sample of a signal from [`Waveforms::column`]) as a time of the file: `t0 + t`,
+    /// or, for a declared periodic beat (analysed repeated), folded back into the file's one period.
+    pub fn file_time(&self, sampling: &Sampling, t: f64) -> f64 {
+        match self.periodic_beat_s {
+            Some(_) => sampling.t0 + t.rem_euclid(sampling.rows as f64 * sampling.dt),
+            None => sampling.t0 + t,
         }
-        Ok(Sampling { t0: t[0], dt })
     }
 }

@@ -175,6 +175,8 @@ fn separation_writes_waves_that_add_up_and_reports_z0() {
         "0.05",
         "--out",
         dir.path().to_str().unwrap(),
+        // The first run's output is there: replacing it needs --force (without, see outputs_go_beside_the_input).
+        "--force",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("Z0 = 0.05000 PRU (66.66 dyn·s/cm⁵), as given"), "{}", stdout(&o));
