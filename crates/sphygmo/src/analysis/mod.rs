@@ -86,7 +86,9 @@ pub enum AnalysisError {
     )]
     NotFinite { what: &'static str },
     /// The beats given to an analysis do not fit the signal (onsets not increasing, or outside the record).
-    #[error("{what}: beat onset {index} at {onset_s} s does not fit a record of {duration_s} s with increasing onsets")]
+    #[error(
+        "{what}: beat onset {index} at {onset_s} s does not fit a record of {duration_s} s with increasing onsets"
+    )]
     BadOnsets { what: &'static str, index: usize, onset_s: f64, duration_s: f64 },
     /// The time column is not a usable time axis in seconds (see [`record::check_time`]).
     #[error("{0}")]

@@ -261,9 +261,8 @@ pub fn assess_beats(pressure: &[f64], dt: f64, beats: &Beats) -> Vec<BeatWarning
         .windows(2)
         .map(|w| {
             let (a, b) = (w[0] / dt, w[1] / dt);
-            let mut s: Vec<f64> = (0..SHAPE_POINTS)
-                .map(|j| interp(pressure, a + (b - a) * j as f64 / SHAPE_POINTS as f64))
-                .collect();
+            let mut s: Vec<f64> =
+                (0..SHAPE_POINTS).map(|j| interp(pressure, a + (b - a) * j as f64 / SHAPE_POINTS as f64)).collect();
             normalize(&mut s);
             s
         })
@@ -317,7 +316,10 @@ mod tests {
         let e = check_time(&ms, 16).unwrap_err();
         assert!(matches!(e, TimeProblem::LooksLikeMilliseconds { .. }), "{e}");
         let text = e.to_string();
-        assert!(text.contains("milliseconds") && text.contains("divide it by 1000") && text.contains("2.999 s"), "{text}");
+        assert!(
+            text.contains("milliseconds") && text.contains("divide it by 1000") && text.contains("2.999 s"),
+            "{text}"
+        );
         let minutes: Vec<f64> = t.iter().map(|t| t / 60.0).collect();
         assert!(check_time(&minutes, 16).unwrap_err().to_string().contains("not minutes or hours"));
         let mut dup = t.clone();
@@ -375,7 +377,14 @@ mod tests {
         }
         // Beats of very different length: periods 0.5 and 1.2 s alternating.
         let periods: Vec<f64> = (0..10).map(|i| if i % 2 == 0 { 0.5 } else { 1.2 }).collect();
-        let starts = periods.iter().scan(0.0, |s, p| { let t = *s; *s += p; Some(t) }).collect();
+        let starts = periods
+            .iter()
+            .scan(0.0, |s, p| {
+                let t = *s;
+                *s += p;
+                Some(t)
+            })
+            .collect();
         let train = Train { starts, periods };
         let p = measured(&train, &STANDARD, dt, false, 0.0, 1);
         let beats = detect_beats(&p, dt, &BeatOptions::default()).unwrap();

@@ -24,6 +24,15 @@
 //! best (with the fixed parameters substituted), and each start is restarted once from its result (Nelder–Mead
 //! can stall on a degenerate simplex). Deterministic.
 //!
+//! **Trust** ([`assess`], [`library_completeness`]): an estimate always comes back, but with the reasons not to
+//! trust it, as [`EstimationWarning`]s: a measured feature outside the range the library's runs span (beyond
+//! [`RANGE_MARGIN`] of that range: the surrogates extrapolate), a free parameter within [`BOUND_FRACTION`] of its
+//! range from a bound of the space (the minimum may lie outside it), a final misfit above what the surrogates'
+//! own error explains ([`MISFIT_FACTOR`] × Σ e_i², e_i the RMS relative leave-one-out error of surrogate i at the
+//! library's runs, [`Surrogates::leave_one_out_errors`]; with a floor of (0.1 %)² per feature, below any
+//! measurement's precision), and a library whose runs are missing, failed or unsteady relative to its header's
+//! points.
+//!
 //! **Non-dimensionalization** (4.3.1)–(4.3.5) ([`Scaling`]): t̃ = t c0/L, P̃ = P/(ρc0²), Ã = A/L² (so volumes scale
 //! as L³). A patient's features are moved to the model's scale (c0 = 462 cm/s, L = 165 cm) before the
 //! inversion, and the estimated parameters moved back: HR as 1/time, E_lv,max as pressure/volume, EDV as volume,
@@ -152,6 +161,120 @@ pub enum EstimationError {
     NoStart,
 }
 
+/// A measured feature may lie this fraction of the library's range of that feature outside it before it is named.
+pub const RANGE_MARGIN: f64 = 0.05;
+/// A free parameter this close to a bound (fraction of its range) is named as on the bound.
+pub const BOUND_FRACTION: f64 = 0.01;
+/// The misfit may reach this multiple of the sum of the surrogates' squared leave-one-out errors (twice their RMS
+/// error per feature) before it is named.
+pub const MISFIT_FACTOR: f64 = 4.0;
+/// The least misfit named, per feature: (0.1 %)².
+const MISFIT_FLOOR_PER_FEATURE: f64 = 1e-6;
+
+/// A reason not to trust an estimate (module doc). Each names what was seen and what was expected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum EstimationWarning {
+    #[error(
+        "the library is incomplete: of its {points} points, {missing} have no run{examples}, {failed} failed and \
+         {unsteady} did not reach the steady state; the surrogates cover only part of the space (resume the build)",
+        examples = if .missing_examples.is_empty() { String::new() } else {
+            format!(" (points {})", .missing_examples.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(", "))
+        }
+    )]
+    IncompleteLibrary { points: usize, missing: usize, missing_examples: Vec<usize>, failed: usize, unsteady: usize },
+    #[error(
+        "the measured {feature} = {value:.4} lies outside the library's range {min:.4}–{max:.4} (by more than \
+         {margin:.0} % of that range): the surrogates extrapolate there",
+        margin = 100.0 * RANGE_MARGIN
+    )]
+    FeatureOutsideLibrary { feature: Feature, value: f64, min: f64, max: f64 },
+    #[error(
+        "the estimated {axis} = {value:.4} {unit} lies on the bound of the space ({min}–{max} {unit}, within \
+         {fraction:.0} % of its range): the best fit may lie outside the space",
+        unit = axis.unit(),
+        fraction = 100.0 * BOUND_FRACTION
+    )]
+    OnBound { axis: Axis, value: f64, min: f64, max: f64 },
+    #[error(
+        "the final misfit {misfit:.3e} is above what the surrogates' own error explains ({expected:.3e}, {factor} × \
+         the sum of their squared leave-one-out errors): the measured features are not matched by any point of \
+         the space",
+        factor = MISFIT_FACTOR
+    )]
+    MisfitAboveSurrogateError { misfit: f64, expected: f64 },
+}
+
+impl EstimationWarning {
+    /// A short machine-readable name.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            EstimationWarning::IncompleteLibrary { .. } => "incomplete_library",
+            EstimationWarning::FeatureOutsideLibrary { .. } => "feature_outside_library",
+            EstimationWarning::OnBound { .. } => "parameter_on_bound",
+            EstimationWarning::MisfitAboveSurrogateError { .. } => "misfit_above_surrogate_error",
+        }
+    }
+}
+
+/// Whether every point of the library's header has a converged run; else the warning that says what is not.
+pub fn library_completeness(library: &Library) -> Option<EstimationWarning> {
+    let points = library.header.points.len();
+    let missing: Vec<usize> = library
+        .header
+        .points
+        .iter()
+        .filter(|p| !library.runs.iter().any(|r| r.index == p.index))
+        .map(|p| p.index)
+        .collect();
+    let failed = library.failed();
+    let unsteady = library.not_converged();
+    if missing.is_empty() && failed == 0 && unsteady == 0 {
+        return None;
+    }
+    Some(EstimationWarning::IncompleteLibrary {
+        points,
+        missing: missing.len(),
+        missing_examples: missing.iter().take(5).copied().collect(),
+        failed,
+        unsteady,
+    })
+}
+
+/// The reasons not to trust `estimate` of `measured` (module doc), given which parameters were `fixed`.
+pub fn assess(
+    surrogates: &Surrogates,
+    measured: &[f64],
+    fixed: &[Option<f64>; 6],
+    estimate: &Estimate,
+) -> Vec<EstimationWarning> {
+    let mut out = Vec::new();
+    for ((&feature, &value), (min, max)) in surrogates.features.iter().zip(measured).zip(surrogates.feature_ranges()) {
+        let margin = RANGE_MARGIN * (max - min);
+        if !(value >= min - margin && value <= max + margin) {
+            out.push(EstimationWarning::FeatureOutsideLibrary { feature, value, min, max });
+        }
+    }
+    for &axis in &Axis::ALL {
+        if fixed[axis.index()].is_some() {
+            continue;
+        }
+        let (min, max) = surrogates.space.range(axis);
+        let value = estimate.point.get(axis);
+        let tol = BOUND_FRACTION * (max - min);
+        if value <= min + tol || value >= max - tol {
+            out.push(EstimationWarning::OnBound { axis, value, min, max });
+        }
+    }
+    let errors = surrogates.leave_one_out_errors();
+    let expected =
+        (MISFIT_FACTOR * errors.iter().map(|e| e * e).sum::<f64>()).max(MISFIT_FLOOR_PER_FEATURE * errors.len() as f64);
+    if !(estimate.misfit <= expected) {
+        out.push(EstimationWarning::MisfitAboveSurrogateError { misfit: estimate.misfit, expected });
+    }
+    out
+}
+
 /// One Shepard surrogate per feature, over the library's dimensionless unit cube.
 #[derive(Debug, Clone)]
 pub struct Surrogates {
@@ -200,6 +323,43 @@ impl Surrogates {
     /// Library runs used (those with every chosen feature may be fewer: see the notch).
     pub fn runs(&self) -> usize {
         self.library.len()
+    }
+
+    /// Per feature, the least and greatest value among the library's runs.
+    pub fn feature_ranges(&self) -> Vec<(f64, f64)> {
+        (0..self.features.len())
+            .map(|i| {
+                self.library
+                    .iter()
+                    .filter_map(|(_, v)| v[i])
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)))
+            })
+            .collect()
+    }
+
+    /// Per feature, the RMS relative error of the surrogate at each library run predicted from the other runs
+    /// ([`Shepard::evaluate_without`]); runs whose prediction has no support are left out (0 if none is left).
+    pub fn leave_one_out_errors(&self) -> Vec<f64> {
+        (0..self.features.len())
+            .map(|i| {
+                let nodes = self.library.iter().filter_map(|(x, v)| v[i].map(|v| (x, v)));
+                let (mut sum, mut count) = (0.0, 0usize);
+                for (k, (x, value)) in nodes.enumerate() {
+                    if let Ok(p) = self.shepards[i].evaluate_without(x, k) {
+                        let e = (p - value) / value;
+                        if e.is_finite() {
+                            sum += e * e;
+                            count += 1;
+                        }
+                    }
+                }
+                if count == 0 {
+                    0.0
+                } else {
+                    (sum / count as f64).sqrt()
+                }
+            })
+            .collect()
     }
 
     /// Nodal fits that stayed rank-deficient and were damped, summed over the surrogates.
@@ -617,5 +777,51 @@ mod tests {
         let back = patient.point_to(&q, &model);
         assert!((back.elv_max_dyn_cm5 - p.elv_max_dyn_cm5).abs() < 1e-9);
         assert!(Scaling::new(-1.0, 165.0, 1.05).is_err());
+    }
+
+    #[test]
+    fn assessments_name_what_is_out_of_range_on_a_bound_or_unexplained() {
+        let library = synthetic_library();
+        let s = Surrogates::build(&library, "radial", &THESIS_FEATURES, ShepardOptions::default()).unwrap();
+        // Quadratics are reproduced exactly: the leave-one-out errors are round-off.
+        let loo = s.leave_one_out_errors();
+        assert!(loo.iter().all(|e| *e < 1e-6), "{loo:?}");
+        // An interior point, matched exactly: nothing to say.
+        let truth = [0.42, 0.61, 0.37, 0.55, 0.28, 0.47];
+        let measured = feature_values(&THESIS_FEATURES, &synthetic(&truth)).unwrap();
+        let e = invert(&s, &measured, &[None; 6], &InversionOptions::default()).unwrap();
+        assert_eq!(assess(&s, &measured, &[None; 6], &e), vec![]);
+        assert_eq!(library_completeness(&library), None);
+        // Features far outside the library's: named, with the misfit it leaves.
+        let mut far = measured.clone();
+        far[3] *= 3.0; // max dP/dt
+        let e = invert(&s, &far, &[None; 6], &InversionOptions::default()).unwrap();
+        let w = assess(&s, &far, &[None; 6], &e);
+        assert!(
+            w.iter().any(|w| matches!(w, EstimationWarning::FeatureOutsideLibrary { feature: Feature::MaxDpdt, .. })),
+            "{w:?}"
+        );
+        assert!(w.iter().any(|w| matches!(w, EstimationWarning::MisfitAboveSurrogateError { .. })), "{w:?}");
+        assert!(w.iter().any(|w| matches!(w, EstimationWarning::OnBound { .. })), "{w:?}");
+        let text = w.iter().map(|w| w.to_string()).collect::<Vec<_>>().join("\n");
+        assert!(text.contains("outside the library's range") && text.contains("on the bound"), "{text}");
+        // A point on a bound of the space (HR at its minimum): named, the fixed parameters are not.
+        let edge = [0.0, 0.61, 0.37, 0.55, 0.28, 0.47];
+        let measured = feature_values(&THESIS_FEATURES, &synthetic(&edge)).unwrap();
+        let e = invert(&s, &measured, &[None; 6], &InversionOptions::default()).unwrap();
+        let w = assess(&s, &measured, &[None; 6], &e);
+        assert!(w.iter().any(|w| matches!(w, EstimationWarning::OnBound { axis: Axis::HeartRate, .. })), "{w:?}");
+        let mut fixed = [None; 6];
+        fixed[0] = Some(e.point.hr_bpm);
+        assert!(!assess(&s, &measured, &fixed, &e)
+            .iter()
+            .any(|w| matches!(w, EstimationWarning::OnBound { axis: Axis::HeartRate, .. })));
+        // A library with runs missing and one failed.
+        let mut partial = synthetic_library();
+        partial.runs.retain(|r| r.index % 10 != 3);
+        partial.runs[0].outcome = super::super::library::RunOutcome::Failed { reason: "diverged".into() };
+        let w = library_completeness(&partial).expect("incomplete");
+        let text = w.to_string();
+        assert!(text.contains("of its 250 points, 25 have no run (points 3, 13, 23, 33, 43), 1 failed"), "{text}");
     }
 }
