@@ -4,15 +4,24 @@
 //! exported from a monitor); its features are read over all its complete beats and averaged, with the library's
 //! feature options. With `--wave-speed-cm-s` and `--height-cm` the features are first moved to the model's scale
 //! by (4.3.1)–(4.3.5) (c0 = 462 cm/s, L = 165 cm) and the estimates moved back to the patient's.
+//!
+//! Refused (exit 1): a time column that is not in seconds (e.g. in ms), a pressure that is not plausibly in mmHg
+//! (kPa, Pa, negative), and every error of the reading. Warned (standard error, and `warnings` in `--json`; with
+//! `--strict` exit 2 after the estimate is printed): an incomplete library, irregular or dissimilar beats, a
+//! measured feature outside the library's range, a parameter on a bound of the space, a misfit above the
+//! surrogates' own error (see `sphygmo::estimate::inversion::assess`).
 
 use crate::library_cmd::{library_network, load_library};
 use crate::network_cmd::NetworkArg;
 use crate::waveform_csv::Waveforms;
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use sphygmo::analysis::features::extract_features;
+use sphygmo::analysis::beats::detect_beats;
+use sphygmo::analysis::features::features_of_beats;
+use sphygmo::analysis::record::{assess_beats, BeatWarning};
 use sphygmo::estimate::inversion::{
-    feature_values, invert, Feature, InversionOptions, Scaling, Surrogates, THESIS_FEATURES,
+    assess, feature_values, invert, library_completeness, Feature, InversionOptions, Scaling, Surrogates,
+    THESIS_FEATURES,
 };
 use sphygmo::estimate::shepard::ShepardOptions;
 use sphygmo::estimate::{Axis, EstimationPoint};
@@ -53,9 +62,31 @@ pub struct EstimateArgs {
     /// The patient's height (cm), the length scale L; needs --wave-speed-cm-s.
     #[arg(long, value_name = "CM")]
     pub height_cm: Option<f64>,
-    /// Print JSON instead of a table.
+    /// Print JSON instead of a table (with a `warnings` array of {kind, message}).
     #[arg(long)]
     pub json: bool,
+    /// Exit with code 2 if there is any warning (the estimate is still printed). Without it, warnings go to
+    /// standard error and the exit code is 0.
+    #[arg(long)]
+    pub strict: bool,
+}
+
+/// Exit code of `estimate --strict` when there are warnings.
+pub const EXIT_WARNINGS: u8 = 2;
+
+/// A warning: its kind (machine-readable) and its message.
+struct Warning {
+    kind: &'static str,
+    message: String,
+}
+
+fn beat_warning(w: BeatWarning) -> Warning {
+    let kind = match w {
+        BeatWarning::IrregularPeriods { .. } => "irregular_beats",
+        BeatWarning::Dissimilar { .. } => "dissimilar_beats",
+        _ => "unstable_beats",
+    };
+    Warning { kind, message: w.to_string() }
 }
 
 /// Options shared by `estimate` and `selftest`.
@@ -163,6 +194,10 @@ pub fn describe_point(p: &EstimationPoint) -> Vec<(String, f64, &'static str)> {
 
 pub fn run(args: EstimateArgs) -> Result<ExitCode> {
     let library = load_library(&args.library)?;
+    let mut warnings: Vec<Warning> = Vec::new();
+    if let Some(w) = library_completeness(&library) {
+        warnings.push(Warning { kind: w.kind(), message: format!("library {}: {w}", args.library.display()) });
+    }
     let net = library_network(&args.network, &library)?;
     let features = args.common.features()?;
     let mut fixed = parse_fixed(&args.fix)?;
@@ -189,9 +224,17 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
     };
     let sampling = w.sampling(&args.time, 16)?;
     let pressure = w.column(&column)?;
+    // The library is in mmHg: a pulse in another unit would be matched, confidently, to the wrong state.
+    w.check_mmhg(&column, &pressure)?;
     let options = library.header.features.options();
-    let set = extract_features(&pressure, sampling.dt, &options)
-        .with_context(|| format!("{}: cannot read the pulse features of '{column}'", w.path().display()))?;
+    let cannot = || format!("{}: cannot read the pulse features of '{column}'", w.path().display());
+    // extract_features in two steps, so the beats can be checked for regularity too.
+    let beats = detect_beats(&pressure, sampling.dt, &options.beats).with_context(cannot)?;
+    let set = features_of_beats(&pressure, sampling.dt, &beats, &options).with_context(cannot)?;
+    for b in assess_beats(&pressure, sampling.dt, &beats) {
+        let b = beat_warning(b);
+        warnings.push(Warning { message: format!("{}: '{column}': {}", w.path().display(), b.message), ..b });
+    }
     let mut measured = feature_values(&features, &set.mean)?;
     if let Some((patient, model)) = &scaling {
         for (f, v) in features.iter().zip(measured.iter_mut()) {
@@ -200,6 +243,14 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
     }
     let surrogates = Surrogates::build(&library, &args.site, &features, args.common.shepard())?;
     let estimate = invert(&surrogates, &measured, &fixed, &args.common.inversion()?)?;
+    for a in assess(&surrogates, &measured, &fixed, &estimate) {
+        let scaled = if scaling.is_some() { " (at the model's scale)" } else { "" };
+        warnings.push(Warning { kind: a.kind(), message: format!("{a}{scaled}") });
+    }
+    for w in &warnings {
+        eprintln!("warning: {}", w.message);
+    }
+    let code = if args.strict && !warnings.is_empty() { ExitCode::from(EXIT_WARNINGS) } else { ExitCode::SUCCESS };
     let point = match &scaling {
         Some((patient, model)) => model.point_to(&estimate.point, patient),
         None => estimate.point,
@@ -232,9 +283,13 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
             "misfit": estimate.misfit,
             "model_scale": scaling.is_some(),
             "library_runs": surrogates.runs(),
+            "warnings": warnings
+                .iter()
+                .map(|w| serde_json::json!({"kind": w.kind, "message": w.message}))
+                .collect::<Vec<_>>(),
         });
         println!("{}", serde_json::to_string_pretty(&out)?);
-        return Ok(ExitCode::SUCCESS);
+        return Ok(code);
     }
     let mut s = String::new();
     let _ = writeln!(
@@ -261,6 +316,9 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
         "misfit (5.1) Σ((F_s − F_p)/F_p)² = {:.3e} ({} evaluations)",
         estimate.misfit, estimate.evaluations
     );
+    if !warnings.is_empty() {
+        let _ = writeln!(s, "{} warning(s) on standard error: read them before using this estimate", warnings.len());
+    }
     print!("{s}");
-    Ok(ExitCode::SUCCESS)
+    Ok(code)
 }

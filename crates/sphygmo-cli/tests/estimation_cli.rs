@@ -123,3 +123,163 @@ fn estimate_and_selftest_run_on_a_library_and_report_clearly() {
         "{stdout}"
     );
 }
+
+/// A radial-like pulse (mmHg) at 75 bpm: `pressure(t)` for t in s. `irregular` alternates 0.5 s and 1.2 s beats.
+fn pulse_at(t: f64, irregular: bool) -> f64 {
+    let (mut start, mut k, mut period) = (0.0, 0usize, 0.8);
+    if irregular {
+        loop {
+            period = if k % 2 == 0 { 0.5 } else { 1.2 };
+            if t < start + period {
+                break;
+            }
+            start += period;
+            k += 1;
+        }
+    } else {
+        start = (t / period).floor() * period;
+    }
+    let tau = t - start;
+    let f = 0.3 * period / 0.8;
+    if tau < f {
+        80.0 + 40.0 * (std::f64::consts::PI * tau / f).sin().powf(1.5)
+    } else {
+        80.0 + 10.0 * (-(tau - f) / 0.3).exp()
+    }
+}
+
+/// A CSV of 8 s at 1 kHz: `time_s` (× `time_scale`) and `radial_pressure_mmhg` = `map(pressure)`.
+fn pulse_csv(dir: &Path, name: &str, time_scale: f64, mut map: impl FnMut(f64, usize) -> f64, irregular: bool) -> String {
+    let mut s = String::from("time_s,radial_pressure_mmhg\n");
+    for i in 0..8000 {
+        let t = i as f64 * 1e-3;
+        s.push_str(&format!("{:.6},{:.5}\n", t * time_scale, map(pulse_at(t, irregular), i)));
+    }
+    let path = dir.join(name);
+    std::fs::write(&path, s).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+/// A library whose surrogates reproduce exactly (quadratics) and whose runs' features equal the features of the
+/// clean pulse of `pulse_csv` at the centre of the space: that pulse is matched there with no warning.
+fn write_matching_library(dir: &Path, clean: &str) {
+    use sphygmo::analysis::features::{extract_features, FeatureOptions};
+    let text = std::fs::read_to_string(clean).unwrap();
+    let p: Vec<f64> = text.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+    let m = extract_features(&p, 1e-3, &FeatureOptions::default()).unwrap().mean;
+    let mut library = sphygmo::estimate::test_model::quadratic_library(200, 3);
+    let space = library.header.space();
+    let centre = sphygmo::estimate::test_model::quadratic_features(&[0.5; 6]);
+    for run in &mut library.runs {
+        let q = sphygmo::estimate::test_model::quadratic_features(&space.dimensionless(&run.point));
+        if let sphygmo::estimate::library::RunOutcome::Ran { sites, .. } = &mut run.outcome {
+            let f = sites[0].features.as_mut().unwrap();
+            // Each feature scaled by a constant: still a quadratic of the point.
+            f.mean = m.mean * q.mean / centre.mean;
+            f.systolic = m.systolic * q.systolic / centre.systolic;
+            f.pulse_pressure = m.pulse_pressure * q.pulse_pressure / centre.pulse_pressure;
+            f.diastolic = f.systolic - f.pulse_pressure;
+            f.max_dpdt = m.max_dpdt * q.max_dpdt / centre.max_dpdt;
+            f.time_to_peak_s = m.time_to_peak_s * q.time_to_peak_s / centre.time_to_peak_s;
+            f.period_s = m.period_s * q.period_s / centre.period_s;
+        }
+    }
+    std::fs::create_dir_all(dir.join("runs")).unwrap();
+    std::fs::write(dir.join("library.json"), serde_json::to_string(&library.header).unwrap()).unwrap();
+    for run in &library.runs {
+        std::fs::write(
+            dir.join("runs").join(format!("point-{:04}.json", run.index)),
+            serde_json::to_string(run).unwrap(),
+        )
+        .unwrap();
+    }
+}
+
+/// Run `estimate`; check the exit code and that nothing panicked; return (stdout, stderr).
+fn estimate_exits(args: &[&str], code: i32) -> (String, String) {
+    let mut all = vec!["estimate"];
+    all.extend(args);
+    let o = sphygmo(&all);
+    let (out, err) = text(&o);
+    assert_ne!(o.status.code(), Some(101), "{args:?} panicked: {err}");
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    assert_eq!(o.status.code(), Some(code), "{args:?}: stdout {out}\nstderr {err}");
+    (out, err)
+}
+
+fn warning_kinds(json: &str) -> Vec<String> {
+    let v: serde_json::Value = serde_json::from_str(json).unwrap();
+    v["warnings"].as_array().unwrap().iter().map(|w| w["kind"].as_str().unwrap().to_string()).collect()
+}
+
+#[test]
+fn estimate_refuses_wrong_units_and_warns_on_untrustworthy_estimates() {
+    let dir = temp_dir("estimate-guards");
+    let clean = pulse_csv(&dir, "clean.csv", 1.0, |p, _| p, false);
+    let lib = dir.join("lib");
+    write_matching_library(&lib, &clean);
+    let l = lib.to_str().unwrap();
+
+    // The clean pulse: matched at the centre, no warning, so --strict exits 0; the JSON keeps its shape.
+    let (out, err) = estimate_exits(&["--library", l, "--waveform", &clean, "--json", "--strict"], 0);
+    assert!(!err.contains("warning"), "{err}");
+    assert_eq!(warning_kinds(&out), Vec::<String>::new());
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let hr = v["parameters"]["hr"]["value"].as_f64().unwrap();
+    assert!((hr - 75.0).abs() < 0.5, "hr {hr} (the centre of 40–110 bpm)");
+    assert_eq!(v["parameters"]["hr"]["unit"], "bpm");
+    assert_eq!(v["parameters"]["hr"]["fixed"], false);
+
+    // Refused, exit 1: time in ms, pressure in kPa, a negative pulse.
+    let ms = pulse_csv(&dir, "ms.csv", 1000.0, |p, _| p, false);
+    let (_, err) = estimate_exits(&["--library", l, "--waveform", &ms], 1);
+    assert!(err.contains("milliseconds") && err.contains("divide it by 1000"), "{err}");
+    let kpa = pulse_csv(&dir, "kpa.csv", 1.0, |p, _| p / 7.50062, false);
+    let (_, err) = estimate_exits(&["--library", l, "--waveform", &kpa], 1);
+    assert!(err.contains("looks like kPa") && err.contains("80.0–120.0 mmHg"), "{err}");
+    let neg = pulse_csv(&dir, "neg.csv", 1.0, |p, _| -p - 80.0, false);
+    let (_, err) = estimate_exits(&["--library", l, "--waveform", &neg], 1);
+    assert!(err.contains("-200.000") && err.contains("positive"), "{err}");
+
+    // Warned: features outside the library's range (a pulse 1.5 times as high) — exit 0, or 2 with --strict.
+    let high = pulse_csv(&dir, "high.csv", 1.0, |p, _| 1.5 * p, false);
+    let (out, err) = estimate_exits(&["--library", l, "--waveform", &high], 0);
+    assert!(err.contains("warning: the measured mean_mmhg") && err.contains("outside the library's range"), "{err}");
+    assert!(out.contains("warning(s) on standard error"), "{out}");
+    let (out, _) = estimate_exits(&["--library", l, "--waveform", &high, "--json", "--strict"], 2);
+    let kinds = warning_kinds(&out);
+    assert!(kinds.contains(&"feature_outside_library".to_string()), "{kinds:?}");
+    assert!(kinds.contains(&"misfit_above_surrogate_error".to_string()), "{kinds:?}");
+    assert!(kinds.contains(&"parameter_on_bound".to_string()), "{kinds:?}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v["parameters"]["svr"]["value"].as_f64().unwrap().is_finite(), "the estimate is still printed");
+
+    // Noise and unstable beats.
+    let mut state = 7u64;
+    let noise = pulse_csv(
+        &dir,
+        "noise.csv",
+        1.0,
+        move |_, _| {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            80.0 + 20.0 * ((state >> 11) as f64 / (1u64 << 53) as f64)
+        },
+        false,
+    );
+    let (out, err) = estimate_exits(&["--library", l, "--waveform", &noise, "--json", "--strict"], 2);
+    assert!(warning_kinds(&out).contains(&"dissimilar_beats".to_string()), "{out}");
+    assert!(err.contains("do not look alike"), "{err}");
+    let irregular = pulse_csv(&dir, "irregular.csv", 1.0, |p, _| p, true);
+    let (out, err) = estimate_exits(&["--library", l, "--waveform", &irregular, "--json", "--strict"], 2);
+    assert!(warning_kinds(&out).contains(&"irregular_beats".to_string()), "{out}");
+    assert!(err.contains("coefficient of variation"), "{err}");
+
+    // An incomplete library: one run file removed.
+    std::fs::remove_file(lib.join("runs").join("point-0007.json")).unwrap();
+    let (_, err) = estimate_exits(&["--library", l, "--waveform", &clean], 0);
+    assert!(err.contains("the library is incomplete: of its 200 points, 1 have no run (points 7)"), "{err}");
+    let (out, _) = estimate_exits(&["--library", l, "--waveform", &clean, "--json", "--strict"], 2);
+    assert_eq!(warning_kinds(&out), vec!["incomplete_library".to_string()]);
+    let help = sphygmo(&["estimate", "--help"]);
+    assert!(text(&help).0.contains("--strict") && text(&help).0.contains("code 2"), "{}", text(&help).0);
+}
