@@ -13,9 +13,9 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use sphygmo::analysis::beats::{detect_beats, BeatOptions, Beats};
 use sphygmo::analysis::features::{features_of_beats, FeatureOptions, Features};
-use sphygmo::analysis::record::assess_beats;
 use sphygmo::analysis::impedance::input_impedance;
 use sphygmo::analysis::pwv::pulse_wave_velocity;
+use sphygmo::analysis::record::assess_beats;
 use sphygmo::analysis::separation::{separate, SeparationOptions};
 use sphygmo::units::pru_to_cgs;
 use std::fmt::Write as _;
@@ -516,7 +516,8 @@ fn features(path: &Path, column: Option<&str>, format: Format, time: &str) -> Re
     let options = FeatureOptions::default();
     // As extract_features does, in two steps: the beats are checked for regularity too.
     let beats = detect_beats(&x, sampling.dt, &options.beats).with_context(|| format!("{file}: column '{col}'"))?;
-    let set = features_of_beats(&x, sampling.dt, &beats, &options).with_context(|| format!("{file}: column '{col}'"))?;
+    let set =
+        features_of_beats(&x, sampling.dt, &beats, &options).with_context(|| format!("{file}: column '{col}'"))?;
     warn_beats(&file, &col, &x, sampling.dt, &beats);
     // Onsets as times of the file (a declared periodic beat is analysed repeated: folded back into its period).
     let onset = |b: &sphygmo::analysis::features::BeatFeatures| csv.file_time(&sampling, b.onset_s);

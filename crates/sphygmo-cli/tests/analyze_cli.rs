@@ -337,3 +337,214 @@ fn every_help_names_its_units() {
         }
     }
 }
+
+/// Run `sphygmo` in folder `cwd`; check the exit code and that nothing panicked; return (stdout, stderr).
+fn run_in(cwd: &Path, args: &[&str], code: i32) -> (String, String) {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_sphygmo")).args(args).current_dir(cwd).output().unwrap();
+    let (out, err) = (stdout(&o), stderr(&o));
+    assert_ne!(o.status.code(), Some(101), "{args:?} panicked: {err}");
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    assert_eq!(o.status.code(), Some(code), "{args:?}: stdout {out}\nstderr {err}");
+    (out, err)
+}
+
+/// The standard record with its time column scaled, or its pressure columns mapped.
+fn transformed(time_scale: f64, pressure: impl Fn(f64) -> f64) -> String {
+    let mut s = String::new();
+    for line in standard_record().lines() {
+        if line.starts_with('#') || line.starts_with("time_s") {
+            s.push_str(line);
+        } else {
+            let v: Vec<f64> = line.split(',').map(|c| c.parse().unwrap()).collect();
+            s.push_str(&format!(
+                "{:.6},{:.6},{:.6},{:.6},{:.6}",
+                v[0] * time_scale,
+                pressure(v[1]),
+                v[2],
+                v[3],
+                pressure(v[4])
+            ));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+#[test]
+fn wrong_units_are_refused_by_every_analysis_that_needs_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let ms = write(d, "ms.csv", &transformed(1000.0, |p| p));
+    let kpa = write(d, "kpa.csv", &transformed(1.0, |p| p / 7.50062));
+    let neg = write(d, "neg.csv", &transformed(1.0, |p| -p - 100.0));
+    let (ms, kpa, neg) = (ms.to_str().unwrap(), kpa.to_str().unwrap(), neg.to_str().unwrap());
+    for cmd in ["features", "impedance", "separate"] {
+        let (_, err) = run_in(d, &["analyze", cmd, ms], 1);
+        assert!(
+            err.contains("a step of 1 s") && err.contains("milliseconds") && err.contains("6.399 s"),
+            "{cmd}: {err}"
+        );
+        let (_, err) = run_in(d, &["analyze", cmd, kpa], 1);
+        assert!(err.contains("looks like kPa") && err.contains("aortic_root_pressure_mmhg"), "{cmd}: {err}");
+        let (_, err) = run_in(d, &["analyze", cmd, neg], 1);
+        assert!(err.contains("positive") && err.contains("inverted"), "{cmd}: {err}");
+    }
+    // PWV needs seconds but no pressure unit (feet only): ms refused, kPa read.
+    let pwv = ["analyze", "pwv", "--from", "aortic_root", "--to", "radial", "--distance-cm", "60"];
+    let (_, err) = run_in(d, &[&pwv[..], &[ms]].concat(), 1);
+    assert!(err.contains("milliseconds"), "{err}");
+    run_in(d, &[&pwv[..], &[kpa]].concat(), 0);
+    // Nothing was written by the refused analyses.
+    let written: Vec<_> = std::fs::read_dir(d).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(written.len(), 3, "{written:?}");
+}
+
+#[test]
+fn noise_and_unstable_beats_are_warned_about() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // Uniform noise in 80–100 mmHg.
+    let mut state = 99u64;
+    let mut noise = String::from("time_s,x_pressure_mmhg\n");
+    for i in 0..8000 {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        noise.push_str(&format!(
+            "{:.3},{:.4}\n",
+            i as f64 * 1e-3,
+            80.0 + 20.0 * ((state >> 11) as f64 / (1u64 << 53) as f64)
+        ));
+    }
+    let f = write(d, "noise.csv", &noise);
+    let (_, err) = run_in(d, &["analyze", "features", f.to_str().unwrap()], 0);
+    assert!(err.contains("warning:") && err.contains("do not look alike"), "{err}");
+    // Beats of 0.5 and 1.2 s alternating (a 0.3 s systole, then an exponential decay), from 0.9 s into a pair.
+    let mut irregular = String::from("time_s,a_pressure_mmhg\n");
+    for i in 0..9000 {
+        let t = i as f64 * 1e-3;
+        let cycle = (t + 0.9) % 1.7;
+        let tau = if cycle < 0.5 { cycle } else { cycle - 0.5 };
+        let p = if tau < 0.3 {
+            80.0 + 40.0 * (PI * tau / 0.3).sin().powf(1.5)
+        } else {
+            80.0 + 10.0 * (-(tau - 0.3) / 0.3).exp()
+        };
+        irregular.push_str(&format!("{t:.3},{p:.5}\n"));
+    }
+    let f = write(d, "irregular.csv", &irregular);
+    let (out, err) = run_in(d, &["analyze", "features", f.to_str().unwrap()], 0);
+    assert!(err.contains("unstable beat detection") && err.contains("coefficient of variation"), "{err}\n{out}");
+    // The clean record: no warning.
+    let f = write(d, "clean.csv", &standard_record());
+    let (_, err) = run_in(d, &["analyze", "features", f.to_str().unwrap()], 0);
+    assert!(!err.contains("warning"), "{err}");
+}
+
+#[test]
+fn outputs_go_beside_the_input_and_are_not_overwritten_without_force() {
+    let data = tempfile::tempdir().unwrap();
+    let elsewhere = tempfile::tempdir().unwrap();
+    let file = write(data.path(), "rec.csv", &standard_record());
+    let f = file.to_str().unwrap();
+    let csv = data.path().join("rec_aortic_root_impedance.csv");
+    run_in(elsewhere.path(), &["analyze", "impedance", f], 0);
+    assert!(csv.exists(), "beside the input");
+    assert_eq!(std::fs::read_dir(elsewhere.path()).unwrap().count(), 0, "nothing in the current folder");
+    let before = std::fs::read_to_string(&csv).unwrap();
+    std::fs::write(&csv, "keep me").unwrap();
+    for cmd in ["impedance", "separate"] {
+        if cmd == "separate" {
+            run_in(elsewhere.path(), &["analyze", cmd, f], 0);
+        }
+        let (_, err) = run_in(elsewhere.path(), &["analyze", cmd, f], 1);
+        assert!(
+            err.contains("already exists")
+                && err.contains("--force")
+                && err.contains(&format!(
+                    "rec_aortic_root_{}",
+                    if cmd == "impedance" { "impedance" } else { "separation" }
+                )),
+            "{err}"
+        );
+    }
+    assert_eq!(std::fs::read_to_string(&csv).unwrap(), "keep me", "not overwritten");
+    run_in(elsewhere.path(), &["analyze", "impedance", f, "--force"], 0);
+    assert_eq!(std::fs::read_to_string(&csv).unwrap(), before, "overwritten with --force");
+    // --plot checks the plots too: an existing PNG is named.
+    let (_, err) = run_in(elsewhere.path(), &["analyze", "separate", f, "--plot"], 1);
+    assert!(err.contains("rec_aortic_root_separation.csv already exists"), "{err}");
+    // --out DIR: written there.
+    let out = elsewhere.path().join("out");
+    run_in(elsewhere.path(), &["analyze", "impedance", f, "--out", out.to_str().unwrap()], 0);
+    assert!(out.join("rec_aortic_root_impedance.csv").exists());
+}
+
+#[test]
+fn a_failed_plot_leaves_no_csv_behind() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), "rec.csv", &standard_record());
+    // A folder where the SVG should go: the plots are drawn, but the set cannot be put in place.
+    std::fs::create_dir(dir.path().join("rec_aortic_root_impedance.svg")).unwrap();
+    let (_, err) = run_in(dir.path(), &["analyze", "impedance", file.to_str().unwrap(), "--plot", "--force"], 1);
+    assert!(err.contains("rec_aortic_root_impedance.svg"), "{err}");
+    assert!(!dir.path().join("rec_aortic_root_impedance.csv").exists(), "no CSV of an incomplete set");
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("partial"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+#[test]
+fn output_names_from_column_names_stay_in_the_output_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = standard_record().replace("time_s,aortic_root_pressure_mmhg", "time_s,../../evil_pressure_mmhg");
+    let file = write(dir.path(), "rec.csv", &text);
+    let f = file.to_str().unwrap();
+    run_in(
+        dir.path(),
+        &["analyze", "impedance", f, "--pressure", "../../evil_pressure_mmhg", "--flow", "aortic_root_flow_ml_s"],
+        0,
+    );
+    assert!(
+        dir.path().join("rec_______evil_impedance.csv").exists(),
+        "{:?}",
+        std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn feature_onsets_lie_within_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    // One period declared periodic (as `simulate` writes it): analysed repeated, onsets folded back into it.
+    let c = flow_coefficients();
+    let mut s = String::from("# periodic_beat_s = 0.8\ntime_s,root_pressure_mmhg\n");
+    for i in 0..800 {
+        let t = 10.0 + i as f64 * DT;
+        s.push_str(&format!("{t:.4},{:.6}\n", aortic(&c, i as f64 * DT + 0.5).0));
+    }
+    let file = write(dir.path(), "one.csv", &s);
+    let (out, _) = run_in(dir.path(), &["analyze", "features", file.to_str().unwrap(), "--format", "json"], 0);
+    let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let beats = doc["beats"].as_array().unwrap();
+    assert!(!beats.is_empty());
+    for b in beats {
+        let onset = b["onset_s"].as_f64().unwrap();
+        assert!((10.0..=10.799).contains(&onset), "onset {onset} outside the file's 10.000–10.799 s");
+    }
+    // A record that does not start at 0: onsets are the file's times.
+    let shifted: String = standard_record()
+        .lines()
+        .map(|l| match l.split_once(',') {
+            Some((t, rest)) if t.parse::<f64>().is_ok() => format!("{:.4},{rest}\n", t.parse::<f64>().unwrap() + 100.0),
+            _ => format!("{l}\n"),
+        })
+        .collect();
+    let file = write(dir.path(), "shifted.csv", &shifted);
+    let (out, _) = run_in(dir.path(), &["analyze", "features", file.to_str().unwrap(), "--format", "json"], 0);
+    let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for b in doc["beats"].as_array().unwrap() {
+        let onset = b["onset_s"].as_f64().unwrap();
+        assert!((100.0..=106.4).contains(&onset), "onset {onset}");
+    }
+}

@@ -149,7 +149,13 @@ fn pulse_at(t: f64, irregular: bool) -> f64 {
 }
 
 /// A CSV of 8 s at 1 kHz: `time_s` (× `time_scale`) and `radial_pressure_mmhg` = `map(pressure)`.
-fn pulse_csv(dir: &Path, name: &str, time_scale: f64, mut map: impl FnMut(f64, usize) -> f64, irregular: bool) -> String {
+fn pulse_csv(
+    dir: &Path,
+    name: &str,
+    time_scale: f64,
+    mut map: impl FnMut(f64, usize) -> f64,
+    irregular: bool,
+) -> String {
     let mut s = String::from("time_s,radial_pressure_mmhg\n");
     for i in 0..8000 {
         let t = i as f64 * 1e-3;
