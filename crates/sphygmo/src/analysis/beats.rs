@@ -203,6 +203,10 @@ pub(crate) fn find_feet(pressure: &[f64], dt: f64, options: &BeatOptions) -> Res
     let guard_end = (((0.5 / options.lowpass_hz) / dt).round() as usize).min(n - 1);
     let p2 = lowpass(pressure, dt, options.foot_lowpass_hz);
     let d2 = derivative(&p2, dt);
+    // The sharper copy can overflow where the smoother one did not (found by the fuzz tests: a NaN vertex).
+    if !(p2.iter().all(|v| v.is_finite()) && d2.iter().all(|v| v.is_finite())) {
+        return Err(AnalysisError::NotFinite { what: "beat detection (the filtered slope)" });
+    }
     let mut feet = Vec::with_capacity(up.len());
     for (j, &k) in up.iter().enumerate() {
         let lo = k.saturating_sub(back).max(if j > 0 { up[j - 1] } else { 0 });
@@ -224,6 +228,10 @@ pub(crate) fn find_feet(pressure: &[f64], dt: f64, options: &BeatOptions) -> Res
         let k2 = (k.saturating_sub(half)..(k + half).min(n - 1)).max_by(|&a, &b| d2[a].total_cmp(&d2[b])).unwrap_or(k);
         let (s, slope) = parabolic_vertex(&d2, k2);
         let level = interp(&p2, s);
+        // clamp panics on a NaN bound: s is finite here (finite d2), but a bound that is not is no foot.
+        if !(s.is_finite() && s >= imin as f64) {
+            continue;
+        }
         let foot = (s - (level - pmin) / (slope * dt)).clamp(imin as f64, s);
         if !foot.is_finite() {
             // A zero slope on the sharper copy with the level at the minimum (0/0): no tangent, no foot.
