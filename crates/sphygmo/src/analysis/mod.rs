@@ -92,10 +92,10 @@ pub enum AnalysisError {
     BadOnsets { what: &'static str, index: usize, onset_s: f64, duration_s: f64 },
     /// The time column is not a usable time axis in seconds (see [`record::check_time`]).
     #[error("{0}")]
-    Time(record::TimeProblem),
+    Time(#[from] record::TimeProblem),
     /// The pressure is not plausibly an arterial pressure in mmHg (see [`record::check_pressure_mmhg`]).
     #[error("{0}")]
-    Pressure(record::PressureProblem),
+    Pressure(#[from] record::PressureProblem),
 }
 
 /// Check a signal: at least `needed` samples, every sample finite.
