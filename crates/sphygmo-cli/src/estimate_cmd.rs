@@ -84,6 +84,7 @@ fn beat_warning(w: BeatWarning) -> Warning {
     let kind = match w {
         BeatWarning::IrregularPeriods { .. } => "irregular_beats",
         BeatWarning::Dissimilar { .. } => "dissimilar_beats",
+        BeatWarning::LatePeak { .. } => "missed_beats",
         _ => "unstable_beats",
     };
     Warning { kind, message: w.to_string() }

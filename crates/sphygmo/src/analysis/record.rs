@@ -18,7 +18,11 @@
 //!   periods (above [`MAX_PERIOD_CV`] = 20 %: even marked sinus arrhythmia stays below about 10 %), and the
 //!   median correlation of each beat's shape (resampled to a common length) with the mean of the other beats
 //!   (below [`MIN_SHAPE_CORRELATION`] = 0.8: a pulse with 5 % noise and a heart rate varying by ±15 % keeps
-//!   above 0.95, pure noise lies near 0). These are warnings, not errors: the caller decides.
+//!   above 0.95, pure noise lies near 0); and where the systolic peak falls in the beat (median beyond
+//!   [`MAX_PEAK_FRACTION`] = 50 % of the period: a pulse peaks at most about 40 % in, even at 200 bpm, so such a
+//!   "beat" is two pulses read as one, a missed onset, which regular periods and alike shapes do not reveal; a
+//!   merged pair whose first pulse is the higher is not caught). These are warnings, not errors: the caller
+//!   decides.
 //!
 //! Nothing here prints; every problem is a value with a message in clinical units.
 
@@ -42,6 +46,8 @@ const PA_PER_MMHG: f64 = 133.322;
 const DYN_CM2_PER_MMHG: f64 = 1333.22;
 /// Beats whose period varies more than this (coefficient of variation) are irregular.
 pub const MAX_PERIOD_CV: f64 = 0.20;
+/// Beats whose systolic peak comes later than this fraction of the period (median) are missed or merged beats.
+pub const MAX_PEAK_FRACTION: f64 = 0.5;
 /// Beats whose shapes correlate less than this (median, each with the mean of the others) are unlike each other.
 pub const MIN_SHAPE_CORRELATION: f64 = 0.8;
 
@@ -233,6 +239,12 @@ pub enum BeatWarning {
         .median_correlation
     )]
     Dissimilar { beats: usize, median_correlation: f64 },
+    #[error(
+        "unstable beat detection: the systolic peak comes {:.0} % of the way through the beat (median of {beats}; \
+         at most {:.0} % in a pulse): beats were probably missed, two pulses read as one",
+        100.0 * .peak_fraction, 100.0 * MAX_PEAK_FRACTION
+    )]
+    LatePeak { beats: usize, peak_fraction: f64 },
 }
 
 /// Points each beat is resampled to for the shape comparison.
@@ -256,17 +268,23 @@ pub fn assess_beats(pressure: &[f64], dt: f64, beats: &Beats) -> Vec<BeatWarning
         out.push(BeatWarning::IrregularPeriods { beats: n, cv, shortest_s, longest_s });
     }
     // Each beat on SHAPE_POINTS points of its own normalized time, centred and scaled to unit norm.
-    let shapes: Vec<Vec<f64>> = beats
+    let shapes: Vec<(Vec<f64>, f64)> = beats
         .onsets_s
         .windows(2)
         .map(|w| {
             let (a, b) = (w[0] / dt, w[1] / dt);
             let mut s: Vec<f64> =
                 (0..SHAPE_POINTS).map(|j| interp(pressure, a + (b - a) * j as f64 / SHAPE_POINTS as f64)).collect();
+            let peak = (0..SHAPE_POINTS).max_by(|&x, &y| s[x].total_cmp(&s[y])).unwrap_or(0);
             normalize(&mut s);
-            s
+            (s, peak as f64 / SHAPE_POINTS as f64)
         })
         .collect();
+    let peak_fraction = median(&shapes.iter().map(|(_, f)| *f).collect::<Vec<_>>());
+    if peak_fraction > MAX_PEAK_FRACTION {
+        out.push(BeatWarning::LatePeak { beats: n, peak_fraction });
+    }
+    let shapes: Vec<Vec<f64>> = shapes.into_iter().map(|(s, _)| s).collect();
     let correlations: Vec<f64> = (0..n)
         .map(|i| {
             let mut others = vec![0.0; SHAPE_POINTS];
@@ -375,6 +393,19 @@ mod tests {
             let w = assess_beats(&noise, dt, &beats);
             assert!(w.iter().any(|w| matches!(w, BeatWarning::Dissimilar { .. })), "{w:?}");
         }
+        // Every other onset missed: beats of two pulses each, the second a little higher (drift upwards).
+        let train = Train::varying(12, 0.8, 0.0);
+        let p: Vec<f64> = measured(&train, &STANDARD, dt, false, 0.0, 1)
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v + 2e-3 * i as f64)
+            .collect();
+        let mut merged = detect_beats(&p, dt, &BeatOptions::default()).unwrap();
+        merged.onsets_s = merged.onsets_s.iter().step_by(2).copied().collect();
+        merged.periods_s = merged.onsets_s.windows(2).map(|w| w[1] - w[0]).collect();
+        let w = assess_beats(&p, dt, &merged);
+        assert!(w.iter().any(|w| matches!(w, BeatWarning::LatePeak { .. })), "{w:?}");
+        assert!(w[0].to_string().contains("two pulses read as one"), "{w:?}");
         // Beats of very different length: periods 0.5 and 1.2 s alternating.
         let periods: Vec<f64> = (0..10).map(|i| if i % 2 == 0 { 0.5 } else { 1.2 }).collect();
         let starts = periods
