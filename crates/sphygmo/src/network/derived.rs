@@ -19,9 +19,16 @@
 //! - Terminals (DESIGN §6): Z0 = ρc0/A0 at the terminal node (matched); Rs = (P0 − Pv)/Q − Z0, so that the whole
 //!   windkessel passes the terminal's Murray flow; Cs = τ/Rs. A reflection-coefficient terminal is the resistance
 //!   Z0(1 + Rt)/(1 − Rt) alone (Rs = Cs = 0).
+//!
+//! What only the derivation can see is checked here, as validation problems ([`super::limits`]): the node counts,
+//! counted in floating point and checked against the per-segment and total limits before any array proportional to
+//! them is allocated; the simulated length left after the entry lengths; the wall thickness and wave speed at every
+//! node; the tube law over the pressures a run can reach; and that every derived quantity is finite.
 
 use super::description::{NetworkDescription, Taper, TubeLawChoice};
+use super::limits;
 use super::validate::{segment_label, Problems};
+use crate::solver::tube_law::TubeLaw;
 use super::{Problem, Topology};
 use crate::units::{ml_per_mmhg_to_cgs, mmhg_to_dyn_cm2, pru_to_cgs};
 
@@ -100,6 +107,9 @@ pub(crate) fn derive(
     let rho = d.blood.density_g_cm3;
     let mut geometry: Vec<SegmentGeometry> = Vec::with_capacity(d.segments.len());
 
+    // The grid: simulated lengths and interval counts, all checked before any per-node array is allocated.
+    let mut grid: Vec<(f64, usize)> = Vec::with_capacity(d.segments.len());
+    let mut total_nodes: usize = 0;
     for (i, s) in d.segments.iter().enumerate() {
         let mut length = s.length_cm;
         if let Some(j) = t.parent_junction[i] {
@@ -109,20 +119,70 @@ pub(crate) fn derive(
         if let Some(j) = t.child_junction[i] {
             length -= d.junctions[j].parent_entry_length_cm;
         }
-        if !(length > 0.0) {
+        if !(length >= limits::LENGTH.lo) {
             p.add(
                 segment_label(d, i),
                 Some("length_cm"),
                 format!(
-                    "{} cm is used up by its junctions' entry lengths, leaving {length:.3} cm to simulate",
-                    s.length_cm
+                    "{} cm is used up by its junctions' entry lengths, leaving {length:.3} cm to simulate (at least \
+                     {} cm must remain)",
+                    s.length_cm,
+                    limits::LENGTH.lo
                 ),
             );
-            length = s.length_cm.max(1e-3);
+            continue;
         }
-        let intervals = s
-            .grid_intervals
-            .unwrap_or_else(|| ((length / d.grid.target_dx_cm).round() as usize).max(d.grid.min_nodes - 1));
+        // Counted in f64: a huge length over a tiny spacing must be reported, not wrapped or saturated.
+        let (intervals, field) = match s.grid_intervals {
+            Some(m) => (m as f64, "grid_intervals"),
+            None => (
+                (length / d.grid.target_dx_cm).round().max(d.grid.min_nodes.saturating_sub(1) as f64),
+                "length_cm",
+            ),
+        };
+        let nodes = intervals + 1.0;
+        if !(nodes <= limits::MAX_SEGMENT_NODES as f64) {
+            let why = match s.grid_intervals {
+                Some(m) => format!("{m} intervals give {nodes:.0} nodes"),
+                None => format!(
+                    "{length} cm at [grid] target_dx_cm = {} cm gives {nodes:.3e} nodes",
+                    d.grid.target_dx_cm
+                ),
+            };
+            p.add(
+                segment_label(d, i),
+                Some(field),
+                format!(
+                    "{why}, more than the limit of {} nodes per segment (raise target_dx_cm or give grid_intervals)",
+                    limits::MAX_SEGMENT_NODES
+                ),
+            );
+            continue;
+        }
+        let intervals = intervals as usize;
+        total_nodes = total_nodes.saturating_add(intervals + 1);
+        grid.push((length, intervals));
+    }
+    if p.0.is_empty() && total_nodes > limits::MAX_NODES {
+        p.add(
+            "grid",
+            Some("target_dx_cm"),
+            format!(
+                "{} cm gives {total_nodes} nodes over the {} segments, more than the limit of {} in total",
+                d.grid.target_dx_cm,
+                d.segments.len(),
+                limits::MAX_NODES
+            ),
+        );
+    }
+    if !p.0.is_empty() {
+        return Err(p.0);
+    }
+
+    let b = d.wall.as_ref().map_or(0.0, |w| w.wave_speed_pressure_slope_per_mmhg) / crate::units::DYN_CM2_PER_MMHG;
+    let p0 = mmhg_to_dyn_cm2(d.reference.pressure_mmhg);
+    for (i, s) in d.segments.iter().enumerate() {
+        let (length, intervals) = grid[i];
         let nodes = intervals + 1;
         let dx = length / intervals as f64;
         let mut g = SegmentGeometry {
@@ -168,7 +228,11 @@ pub(crate) fn derive(
             g.thickness_cm.push(h);
             g.c0_cm_s.push(c);
         }
+        check_wall(d, i, &g, b, p0, &mut p);
         geometry.push(g);
+    }
+    if !p.0.is_empty() {
+        return Err(p.0);
     }
 
     // Murray flows, daughters before parents.
@@ -281,8 +345,93 @@ pub(crate) fn derive(
     }
 
     if p.0.is_empty() {
+        check_finite(d, &geometry, &terminals, &mut p);
+    }
+    if p.0.is_empty() {
         Ok((geometry, terminals.into_iter().map(|t| t.expect("every terminal derived")).collect()))
     } else {
         Err(p.0)
+    }
+}
+
+/// The wall of segment `i` at every node: a positive thickness, a wave speed within its range, and a tube law whose
+/// area stays positive and finite and whose wave speed stays positive over the pressures a run can reach. One
+/// problem per segment, at its first offending node.
+fn check_wall(d: &NetworkDescription, i: usize, g: &SegmentGeometry, b: f64, p0: f64, p: &mut Problems) {
+    let s = &d.segments[i];
+    let rho = d.blood.density_g_cm3;
+    let field = if s.young_modulus_dyn_cm2.is_some() { "young_modulus_dyn_cm2" } else { "wave_speed_cm_s" };
+    let (lo, hi) = limits::PRESSURE_RANGE_MMHG;
+    for j in 0..g.nodes() {
+        let (h, c) = (g.thickness_cm[j], g.c0_cm_s[j]);
+        if s.young_modulus_dyn_cm2.is_some() && !(h.is_finite() && h > 0.0) {
+            p.add(segment_label(d, i), Some(field), format!("the wall thickness at node {j} is {h} cm: it must be positive"));
+            return;
+        }
+        if let Some(why) = limits::WAVE_SPEED.violation(c) {
+            p.add(
+                segment_label(d, i),
+                Some(field),
+                format!("gives the reference wave speed c0 at node {j} (r = {:.4} cm, h = {h} cm), which {why}", g.radius_cm[j]),
+            );
+            return;
+        }
+        let law = match g.tube_law {
+            TubeLawChoice::Exponential => TubeLaw::elastic(g.area0_cm2[j], c, p0, b, rho),
+            TubeLawChoice::Laplace => TubeLaw::laplace(g.area0_cm2[j], c, p0, rho),
+        };
+        for pressure in [lo, hi] {
+            let x = mmhg_to_dyn_cm2(pressure);
+            let (a, speed) = (law.area(x), law.wave_speed(x));
+            if !(a.is_finite() && a > 0.0 && speed.is_finite() && speed > 0.0) {
+                p.add(
+                    segment_label(d, i),
+                    Some(field),
+                    format!(
+                        "its tube law at node {j} (c0 = {c:.1} cm/s, A0 = {:.4} cm²) gives area {a:.4e} cm² and wave \
+                         speed {speed:.4e} cm/s at {pressure} mmHg: both must stay positive and finite over the \
+                         {lo}…{hi} mmHg a run can reach (stiffen the wall)",
+                        g.area0_cm2[j]
+                    ),
+                );
+                return;
+            }
+        }
+    }
+}
+
+/// A last guard: every derived number the solver reads is finite (and sizes are not negative).
+fn check_finite(
+    d: &NetworkDescription,
+    geometry: &[SegmentGeometry],
+    terminals: &[Option<TerminalParameters>],
+    p: &mut Problems,
+) {
+    for (i, g) in geometry.iter().enumerate() {
+        let per_node = [("Murray flow", &g.murray_flow_ml_s), ("leakage coefficient", &g.leakage_coefficient)];
+        for (what, values) in per_node {
+            if let Some(j) = values.iter().position(|v| !v.is_finite()) {
+                p.add(
+                    segment_label(d, i),
+                    Some("murray_k_per_s"),
+                    format!("the derived {what} at node {j} is {}: not a finite number", values[j]),
+                );
+            }
+        }
+    }
+    for t in terminals.iter().flatten() {
+        let term = d.terminals.iter().find(|x| d.segments.get(t.segment).is_some_and(|s| s.id == x.segment));
+        let loc = format!("terminal on segment {}", term.map_or(0, |x| x.segment));
+        let values = [
+            ("Z0", t.z0_cgs / crate::units::DYN_CM2_PER_MMHG, "PRU"),
+            ("Rs", t.resistance_cgs / crate::units::DYN_CM2_PER_MMHG, "PRU"),
+            ("Cs", t.compliance_cgs * crate::units::DYN_CM2_PER_MMHG, "ml/mmHg"),
+            ("flow", t.flow_ml_s, "ml/s"),
+        ];
+        for (what, v, unit) in values {
+            if !v.is_finite() || (what != "flow" && v < 0.0) {
+                p.add(&loc, None, format!("the derived {what} is {v} {unit}: not a finite, non-negative number"));
+            }
+        }
     }
 }

@@ -8,6 +8,7 @@
 
 mod derived;
 mod description;
+pub mod limits;
 mod validate;
 
 pub use derived::{SegmentGeometry, TerminalParameters};

@@ -1,8 +1,9 @@
 //! Structural validation of a network description: ids, connectivity (a tree rooted at the heart), and the ranges
-//! of every number. Every problem found is reported with the element and the field it concerns, in the
-//! description's units; validation does not stop at the first.
+//! of every number ([`super::limits`]). Every problem found is reported with the element and the field it concerns,
+//! in the description's units; validation does not stop at the first.
 
 use super::description::NetworkDescription;
+use super::limits::{self, Limit};
 use super::Topology;
 use std::collections::{HashMap, VecDeque};
 use std::fmt;
@@ -35,30 +36,10 @@ impl Problems {
         self.0.push(Problem { location: location.into(), field: field.map(str::to_string), message: message.into() });
     }
 
-    /// A number that must be finite and positive.
-    pub fn positive(&mut self, location: &str, field: &str, value: f64) {
-        if !(value.is_finite() && value > 0.0) {
-            self.add(location, Some(field), format!("must be a positive number, got {value}"));
-        }
-    }
-
-    /// A number that must be finite and not negative.
-    pub fn non_negative(&mut self, location: &str, field: &str, value: f64) {
-        if !(value.is_finite() && value >= 0.0) {
-            self.add(location, Some(field), format!("must be zero or positive, got {value}"));
-        }
-    }
-
-    /// A number that must be finite and within [lo, hi].
-    pub fn within(&mut self, location: &str, field: &str, value: f64, lo: f64, hi: f64) {
-        if !(value.is_finite() && value >= lo && value <= hi) {
-            self.add(location, Some(field), format!("must lie in [{lo}, {hi}], got {value}"));
-        }
-    }
-
-    pub fn finite(&mut self, location: &str, field: &str, value: f64) {
-        if !value.is_finite() {
-            self.add(location, Some(field), format!("must be a finite number, got {value}"));
+    /// A number that must be finite and within its documented range, in the unit the range names.
+    pub fn limit(&mut self, location: &str, field: &str, value: f64, limit: &Limit) {
+        if let Some(why) = limit.violation(value) {
+            self.add(location, Some(field), why);
         }
     }
 }
@@ -103,7 +84,7 @@ pub(crate) fn validate(d: &NetworkDescription) -> Result<Topology, Vec<Problem>>
         if junction_ids.insert(junction.id, j).is_some() {
             p.add(&loc, Some("id"), "duplicate junction id");
         }
-        p.non_negative(&loc, "parent_entry_length_cm", junction.parent_entry_length_cm);
+        p.limit(&loc, "parent_entry_length_cm", junction.parent_entry_length_cm, &limits::ENTRY_LENGTH);
         let parent = index_of.get(&junction.parent).copied();
         match parent {
             None => p.add(&loc, Some("parent"), format!("unknown segment id {}", junction.parent)),
@@ -129,9 +110,9 @@ pub(crate) fn validate(d: &NetworkDescription) -> Result<Topology, Vec<Problem>>
         let mut daughters = Vec::with_capacity(junction.daughters.len());
         for (k, daughter) in junction.daughters.iter().enumerate() {
             let dloc = format!("junction {}, daughter {}", junction.id, k + 1);
-            p.within(&dloc, "contraction", daughter.contraction, f64::MIN_POSITIVE, 1.0);
-            p.non_negative(&dloc, "entry_length_cm", daughter.entry_length_cm);
-            p.non_negative(&dloc, "pedley_c", daughter.pedley_c);
+            p.limit(&dloc, "contraction", daughter.contraction, &limits::CONTRACTION);
+            p.limit(&dloc, "entry_length_cm", daughter.entry_length_cm, &limits::ENTRY_LENGTH);
+            p.limit(&dloc, "pedley_c", daughter.pedley_c, &limits::PEDLEY_C);
             let Some(&di) = index_of.get(&daughter.segment) else {
                 p.add(&dloc, Some("segment"), format!("unknown segment id {}", daughter.segment));
                 continue;
@@ -182,10 +163,10 @@ pub(crate) fn validate(d: &NetworkDescription) -> Result<Topology, Vec<Problem>>
             );
         }
         if let Some(r) = term.resistance_pru {
-            p.positive(&loc, "resistance_pru", r);
+            p.limit(&loc, "resistance_pru", r, &limits::RESISTANCE);
         }
         if let Some(z) = term.characteristic_impedance_pru {
-            p.non_negative(&loc, "characteristic_impedance_pru", z);
+            p.limit(&loc, "characteristic_impedance_pru", z, &limits::CHARACTERISTIC_IMPEDANCE);
         }
         if let Some(rt) = term.reflection_coefficient {
             if !(rt.is_finite() && (-1.0..1.0).contains(&rt)) {
@@ -207,8 +188,8 @@ pub(crate) fn validate(d: &NetworkDescription) -> Result<Topology, Vec<Problem>>
         match (term.time_constant_s, term.compliance_ml_mmhg) {
             (Some(_), Some(_)) => p.add(&loc, None, "give either `time_constant_s` or `compliance_ml_mmhg`, not both"),
             (None, None) => p.add(&loc, None, "needs `time_constant_s` (Rs·Cs, in s) or `compliance_ml_mmhg`"),
-            (Some(tau), None) => p.positive(&loc, "time_constant_s", tau),
-            (None, Some(c)) => p.positive(&loc, "compliance_ml_mmhg", c),
+            (Some(tau), None) => p.limit(&loc, "time_constant_s", tau, &limits::TIME_CONSTANT),
+            (None, Some(c)) => p.limit(&loc, "compliance_ml_mmhg", c, &limits::TERMINAL_COMPLIANCE),
         }
     }
 
@@ -225,21 +206,22 @@ pub(crate) fn validate(d: &NetworkDescription) -> Result<Topology, Vec<Problem>>
 
     // The root: the heart's (or the prescribed inlet's) segment, which must have no parent.
     let (root_table, root_id) = match (&d.heart, &d.inlet) {
-        (Some(h), None) => ("heart", h.segment),
-        (None, Some(i)) => ("inlet", i.segment),
+        (Some(h), None) => ("heart", Some(h.segment)),
+        (None, Some(i)) => ("inlet", Some(i.segment)),
         (Some(h), Some(_)) => {
             p.add("network", None, "give either [heart] or [inlet] to drive the root, not both");
-            ("heart", h.segment)
+            ("heart", Some(h.segment))
         }
         (None, None) => {
             p.add("network", None, "needs [heart] (the thesis's ventricle) or [inlet] (a prescribed inflow)");
-            ("heart", u32::MAX)
+            // No sentinel id: every u32 is a valid segment id.
+            ("heart", None)
         }
     };
-    let root = match index_of.get(&root_id) {
+    let root = match root_id.and_then(|id| index_of.get(&id)) {
         None => {
-            if root_id != u32::MAX {
-                p.add(root_table, Some("segment"), format!("unknown segment id {root_id}"));
+            if let Some(id) = root_id {
+                p.add(root_table, Some("segment"), format!("unknown segment id {id}"));
             }
             None
         }
@@ -252,6 +234,18 @@ pub(crate) fn validate(d: &NetworkDescription) -> Result<Topology, Vec<Problem>>
                         "the root {} is a daughter of junction {}: the heart must feed a segment with no parent",
                         segment_label(d, r),
                         d.junctions[j].id
+                    ),
+                );
+            }
+            // The root's multiplicity would double the heart's output into a tree that the valve, the sinus and
+            // the loop see once: the blood-volume balance then drifts by litres.
+            if d.segments[r].mirrored {
+                p.add(
+                    segment_label(d, r),
+                    Some("mirrored"),
+                    format!(
+                        "the root segment (fed by the {root_table}) cannot be mirrored: there is one aortic root; \
+                         set `mirrored = true` on its daughters instead"
                     ),
                 );
             }
@@ -307,6 +301,18 @@ pub(crate) fn validate(d: &NetworkDescription) -> Result<Topology, Vec<Problem>>
                     if !reached[di] {
                         reached[di] = true;
                         multiplicity[di] = multiplicity[i] * if d.segments[di].mirrored { 2.0 } else { 1.0 };
+                        if multiplicity[di] > limits::MAX_MULTIPLICITY && multiplicity[i] <= limits::MAX_MULTIPLICITY {
+                            p.add(
+                                segment_label(d, di),
+                                Some("mirrored"),
+                                format!(
+                                    "stands for {} anatomical copies (mirrored segments nested too deep); at most {} \
+                                     are allowed",
+                                    multiplicity[di],
+                                    limits::MAX_MULTIPLICITY
+                                ),
+                            );
+                        }
                         queue.push_back(di);
                     }
                 }
@@ -317,7 +323,7 @@ pub(crate) fn validate(d: &NetworkDescription) -> Result<Topology, Vec<Problem>>
                 p.add(
                     segment_label(d, i),
                     None,
-                    format!("is disconnected: no path of junctions leads to it from the root segment {root_id}"),
+                    format!("is disconnected: no path of junctions leads to it from the root segment {}", d.segments[r].id),
                 );
             }
         }
@@ -333,7 +339,7 @@ pub(crate) fn validate(d: &NetworkDescription) -> Result<Topology, Vec<Problem>>
         if !index_of.contains_key(&site.segment) {
             p.add(&loc, Some("segment"), format!("unknown segment id {}", site.segment));
         }
-        p.within(&loc, "fraction", site.fraction, 0.0, 1.0);
+        p.limit(&loc, "fraction", site.fraction, &limits::SITE_FRACTION);
     }
 
     if p.0.is_empty() {
@@ -355,10 +361,10 @@ pub(crate) fn validate(d: &NetworkDescription) -> Result<Topology, Vec<Problem>>
 fn check_segment(d: &NetworkDescription, i: usize, p: &mut Problems) {
     let s = &d.segments[i];
     let loc = segment_label(d, i);
-    p.positive(&loc, "length_cm", s.length_cm);
-    p.positive(&loc, "proximal_area_cm2", s.proximal_area_cm2);
-    p.positive(&loc, "distal_area_cm2", s.distal_area_cm2);
-    p.non_negative(&loc, "murray_k_per_s", s.murray_k_per_s);
+    p.limit(&loc, "length_cm", s.length_cm, &limits::LENGTH);
+    p.limit(&loc, "proximal_area_cm2", s.proximal_area_cm2, &limits::AREA);
+    p.limit(&loc, "distal_area_cm2", s.distal_area_cm2, &limits::AREA);
+    p.limit(&loc, "murray_k_per_s", s.murray_k_per_s, &limits::MURRAY_K);
     if s.wall_thickness_cm.is_some() && s.thickness_law.is_some() {
         p.add(&loc, Some("thickness_law"), "give either `wall_thickness_cm` or `thickness_law`, not both");
     }
@@ -366,7 +372,7 @@ fn check_segment(d: &NetworkDescription, i: usize, p: &mut Problems) {
         p.add(&loc, Some("thickness_law"), "needs `young_modulus_dyn_cm2`: the thickness enters through E·h");
     }
     if let Some(h) = s.wall_thickness_cm {
-        p.positive(&loc, "wall_thickness_cm", h);
+        p.limit(&loc, "wall_thickness_cm", h, &limits::WALL_THICKNESS);
         if s.young_modulus_dyn_cm2.is_none() {
             p.add(&loc, Some("wall_thickness_cm"), "needs `young_modulus_dyn_cm2`: the thickness enters through E·h");
         }
@@ -380,19 +386,29 @@ fn check_segment(d: &NetworkDescription, i: usize, p: &mut Problems) {
     if let Some(m) = s.grid_intervals {
         if m < 2 {
             p.add(&loc, Some("grid_intervals"), format!("the MacCormack scheme needs at least 2 intervals, got {m}"));
+        } else if m >= limits::MAX_SEGMENT_NODES {
+            p.add(
+                &loc,
+                Some("grid_intervals"),
+                format!(
+                    "{m} intervals give {} nodes, more than the limit of {} nodes per segment",
+                    m as u128 + 1,
+                    limits::MAX_SEGMENT_NODES
+                ),
+            );
         }
     }
     match (s.young_modulus_dyn_cm2, s.wave_speed_cm_s) {
         (Some(_), Some(_)) => p.add(&loc, None, "give either `young_modulus_dyn_cm2` or `wave_speed_cm_s`, not both"),
         (None, None) => p.add(&loc, None, "needs `young_modulus_dyn_cm2` or `wave_speed_cm_s` for its wave speed"),
-        (Some(e), None) => p.positive(&loc, "young_modulus_dyn_cm2", e),
-        (None, Some(c)) => p.positive(&loc, "wave_speed_cm_s", c),
+        (Some(e), None) => p.limit(&loc, "young_modulus_dyn_cm2", e, &limits::YOUNG_MODULUS),
+        (None, Some(c)) => p.limit(&loc, "wave_speed_cm_s", c, &limits::WAVE_SPEED),
     }
 }
 
 fn check_scalars(d: &NetworkDescription, p: &mut Problems) {
-    p.finite("reference", "pressure_mmhg", d.reference.pressure_mmhg);
-    p.finite("reference", "venous_pressure_mmhg", d.reference.venous_pressure_mmhg);
+    p.limit("reference", "pressure_mmhg", d.reference.pressure_mmhg, &limits::REFERENCE_PRESSURE);
+    p.limit("reference", "venous_pressure_mmhg", d.reference.venous_pressure_mmhg, &limits::VENOUS_PRESSURE);
     // Equal pressures are allowed (openBF's Pext = Pout = 0): the terminals then need given resistances, which
     // the Murray-flow derivation checks.
     if d.reference.venous_pressure_mmhg > d.reference.pressure_mmhg {
@@ -405,20 +421,42 @@ fn check_scalars(d: &NetworkDescription, p: &mut Problems) {
             ),
         );
     }
-    p.positive("blood", "density_g_cm3", d.blood.density_g_cm3);
-    p.positive("blood", "viscosity_poise", d.blood.viscosity_poise);
+    p.limit("blood", "density_g_cm3", d.blood.density_g_cm3, &limits::DENSITY);
+    p.limit("blood", "viscosity_poise", d.blood.viscosity_poise, &limits::VISCOSITY);
     if let Some(w) = &d.wall {
-        p.non_negative("wall", "thickness_slope", w.thickness_slope);
-        p.non_negative("wall", "thickness_intercept_cm", w.thickness_intercept_cm);
+        p.limit("wall", "thickness_slope", w.thickness_slope, &limits::THICKNESS_SLOPE);
+        p.limit("wall", "thickness_intercept_cm", w.thickness_intercept_cm, &limits::THICKNESS_INTERCEPT);
         if w.thickness_slope == 0.0 && w.thickness_intercept_cm == 0.0 {
             p.add("wall", None, "thickness_slope and thickness_intercept_cm are both zero: the wall has no thickness");
         }
-        p.finite("wall", "wave_speed_pressure_slope_per_mmhg", w.wave_speed_pressure_slope_per_mmhg);
+        let b = w.wave_speed_pressure_slope_per_mmhg;
+        p.limit("wall", "wave_speed_pressure_slope_per_mmhg", b, &limits::WAVE_SPEED_SLOPE);
+        // c(P) = c0·(1 + b·(P − P0)) must stay positive (with a margin) wherever a run can go, or the tube law has
+        // no inverse there and the exponential A(P) overflows.
+        let p0 = d.reference.pressure_mmhg;
+        if limits::WAVE_SPEED_SLOPE.contains(b) && p0.is_finite() {
+            let (lo, hi) = limits::PRESSURE_RANGE_MMHG;
+            for pressure in [lo, hi] {
+                let factor = 1.0 + b * (pressure - p0);
+                if factor < limits::MIN_WAVE_SPEED_FACTOR {
+                    p.add(
+                        "wall",
+                        Some("wave_speed_pressure_slope_per_mmhg"),
+                        format!(
+                            "{b} 1/mmHg makes c(P)/c0 = 1 + b·(P − P0) = {factor:.3} at P = {pressure} mmHg \
+                             (P0 = {p0} mmHg); it must stay at least {} over the {lo}…{hi} mmHg a run can reach",
+                            limits::MIN_WAVE_SPEED_FACTOR
+                        ),
+                    );
+                    break;
+                }
+            }
+        }
     }
     if let Some(ph) = &d.physics {
         use super::description::FrictionChoice;
         match (ph.friction, ph.profile_gamma) {
-            (FrictionChoice::Profile, Some(g)) => p.positive("physics", "profile_gamma", g),
+            (FrictionChoice::Profile, Some(g)) => p.limit("physics", "profile_gamma", g, &limits::PROFILE_GAMMA),
             (FrictionChoice::Profile, None) => {
                 p.add("physics", Some("profile_gamma"), "is needed with friction = \"profile\"")
             }
@@ -427,12 +465,12 @@ fn check_scalars(d: &NetworkDescription, p: &mut Problems) {
         }
         use super::description::WallChoice;
         let kv = [
-            ("kelvin_voigt_b0_dyn_s_cm", ph.kelvin_voigt_b0_dyn_s_cm),
-            ("kelvin_voigt_b1_dyn_s", ph.kelvin_voigt_b1_dyn_s),
+            ("kelvin_voigt_b0_dyn_s_cm", ph.kelvin_voigt_b0_dyn_s_cm, &limits::KELVIN_VOIGT_B0),
+            ("kelvin_voigt_b1_dyn_s", ph.kelvin_voigt_b1_dyn_s, &limits::KELVIN_VOIGT_B1),
         ];
-        for (field, value) in kv {
+        for (field, value, limit) in kv {
             match (ph.wall, value) {
-                (WallChoice::KelvinVoigt, Some(v)) => p.non_negative("physics", field, v),
+                (WallChoice::KelvinVoigt, Some(v)) => p.limit("physics", field, v, limit),
                 (WallChoice::KelvinVoigt, None) => {
                     p.add("physics", Some(field), "is needed with wall = \"kelvin-voigt\"")
                 }
@@ -442,6 +480,19 @@ fn check_scalars(d: &NetworkDescription, p: &mut Problems) {
         }
     }
     if let Some(i) = &d.inlet {
+        p.limit("inlet", "period_s", i.period_s, &limits::PERIOD);
+        if i.time_s.len() > limits::MAX_INLET_SAMPLES {
+            p.add(
+                "inlet",
+                Some("time_s"),
+                format!("has {} samples, more than the limit of {}", i.time_s.len(), limits::MAX_INLET_SAMPLES),
+            );
+        }
+        // The first sample out of range is enough to name; the others are likely the same slip.
+        if let Some((k, q)) = i.flow_ml_s.iter().enumerate().find(|(_, q)| !limits::INLET_FLOW.contains(**q)) {
+            let why = limits::INLET_FLOW.violation(*q).unwrap_or_default();
+            p.add("inlet", Some("flow_ml_s"), format!("sample {} {why}", k + 1));
+        }
         if let Err(e) = crate::solver::PeriodicWaveform::new(i.period_s, i.time_s.clone(), i.flow_ml_s.clone()) {
             p.add("inlet", None, e.to_string());
         }
@@ -462,13 +513,16 @@ fn check_scalars(d: &NetworkDescription, p: &mut Problems) {
         ),
         _ => {}
     }
-    p.positive("grid", "target_dx_cm", d.grid.target_dx_cm);
-    if d.grid.min_nodes < 3 {
+    p.limit("grid", "target_dx_cm", d.grid.target_dx_cm, &limits::TARGET_DX);
+    let (min_lo, min_hi) = limits::MIN_NODES;
+    if d.grid.min_nodes < min_lo {
         p.add(
             "grid",
             Some("min_nodes"),
-            format!("the MacCormack scheme needs at least 3 nodes, got {}", d.grid.min_nodes),
+            format!("the MacCormack scheme needs at least {min_lo} nodes, got {}", d.grid.min_nodes),
         );
+    } else if d.grid.min_nodes > min_hi {
+        p.add("grid", Some("min_nodes"), format!("must be at most {min_hi}, got {}", d.grid.min_nodes));
     }
     if let Some(h) = &d.heart {
         check_heart(h, p);
@@ -479,17 +533,17 @@ fn check_scalars(d: &NetworkDescription, p: &mut Problems) {
 }
 
 fn check_heart(h: &super::description::Heart, p: &mut Problems) {
-    p.within("heart", "heart_rate_bpm", h.heart_rate_bpm, 10.0, 300.0);
-    p.within("heart", "systolic_fraction", h.systolic_fraction, 0.05, 0.95);
-    p.finite("heart", "transthoracic_pressure_mmhg", h.transthoracic_pressure_mmhg);
-    p.positive("heart", "sinus_compliance_ml_mmhg", h.sinus_compliance_ml_mmhg);
-    p.positive("heart", "valve_inertance_length_radii", h.valve_inertance_length_radii);
-    p.non_negative("heart", "valve_closing_volume_ml", h.valve_closing_volume_ml);
+    p.limit("heart", "heart_rate_bpm", h.heart_rate_bpm, &limits::HEART_RATE);
+    p.limit("heart", "systolic_fraction", h.systolic_fraction, &limits::SYSTOLIC_FRACTION);
+    p.limit("heart", "transthoracic_pressure_mmhg", h.transthoracic_pressure_mmhg, &limits::TRANSTHORACIC_PRESSURE);
+    p.limit("heart", "sinus_compliance_ml_mmhg", h.sinus_compliance_ml_mmhg, &limits::SINUS_COMPLIANCE);
+    p.limit("heart", "valve_inertance_length_radii", h.valve_inertance_length_radii, &limits::VALVE_INERTANCE_LENGTH);
+    p.limit("heart", "valve_closing_volume_ml", h.valve_closing_volume_ml, &limits::VALVE_CLOSING_VOLUME);
     for (name, v) in [("heart.left", &h.left), ("heart.right", &h.right)] {
-        p.positive(name, "e_max_mmhg_ml", v.e_max_mmhg_ml);
-        p.positive(name, "e_min_mmhg_ml", v.e_min_mmhg_ml);
-        p.non_negative(name, "v0_ml", v.v0_ml);
-        p.non_negative(name, "viscosity_s_ml", v.viscosity_s_ml);
+        p.limit(name, "e_max_mmhg_ml", v.e_max_mmhg_ml, &limits::E_MAX);
+        p.limit(name, "e_min_mmhg_ml", v.e_min_mmhg_ml, &limits::E_MIN);
+        p.limit(name, "v0_ml", v.v0_ml, &limits::V0);
+        p.limit(name, "viscosity_s_ml", v.viscosity_s_ml, &limits::VENTRICLE_VISCOSITY);
         if v.e_min_mmhg_ml >= v.e_max_mmhg_ml {
             p.add(
                 name,
@@ -501,16 +555,17 @@ fn check_heart(h: &super::description::Heart, p: &mut Problems) {
 }
 
 fn check_loop(l: &super::description::LumpedLoop, p: &mut Problems) {
-    p.within("loop", "initial_venous_pressure_mmhg", l.initial_venous_pressure_mmhg, 0.0, 50.0);
-    for (field, v) in [
-        ("venous_compliance_ml_mmhg", l.venous_compliance_ml_mmhg),
-        ("venous_resistance_pru", l.venous_resistance_pru),
-        ("right_outflow_resistance_pru", l.right_outflow_resistance_pru),
-        ("pulmonary_artery_compliance_ml_mmhg", l.pulmonary_artery_compliance_ml_mmhg),
-        ("pulmonary_artery_resistance_pru", l.pulmonary_artery_resistance_pru),
-        ("pulmonary_venous_compliance_ml_mmhg", l.pulmonary_venous_compliance_ml_mmhg),
-        ("pulmonary_venous_resistance_pru", l.pulmonary_venous_resistance_pru),
+    p.limit("loop", "initial_venous_pressure_mmhg", l.initial_venous_pressure_mmhg, &limits::INITIAL_VENOUS_PRESSURE);
+    let (c, r) = (&limits::LOOP_COMPLIANCE, &limits::LOOP_RESISTANCE);
+    for (field, v, limit) in [
+        ("venous_compliance_ml_mmhg", l.venous_compliance_ml_mmhg, c),
+        ("venous_resistance_pru", l.venous_resistance_pru, r),
+        ("right_outflow_resistance_pru", l.right_outflow_resistance_pru, r),
+        ("pulmonary_artery_compliance_ml_mmhg", l.pulmonary_artery_compliance_ml_mmhg, c),
+        ("pulmonary_artery_resistance_pru", l.pulmonary_artery_resistance_pru, r),
+        ("pulmonary_venous_compliance_ml_mmhg", l.pulmonary_venous_compliance_ml_mmhg, c),
+        ("pulmonary_venous_resistance_pru", l.pulmonary_venous_resistance_pru, r),
     ] {
-        p.positive("loop", field, v);
+        p.limit("loop", field, v, limit);
     }
 }
