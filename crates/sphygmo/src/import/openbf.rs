@@ -28,10 +28,15 @@
 //! Kelvin–Voigt step solves the stated Γ (see [`crate::solver::kelvin_voigt`]). A key this import cannot honour is an error
 //! naming it: unequal `Pext`, `Pout`, `gamma_profile` or `visco-elastic` between vessels, unknown keys.
 //!
+//! Every number is checked against the description's range ([`crate::network::limits`]) converted to SI, so that
+//! an out-of-range value is reported with the vessel, the openBF key and its SI unit rather than as a problem of the
+//! converted description; `M` is at most [`crate::network::limits::MAX_SEGMENT_NODES`] − 1 cells.
+//!
 //! `visco-elastic: true` (on every vessel) becomes the Kelvin–Voigt wall (`wall = "kelvin-voigt"`) with openBF's
 //! Γ = b1/(2R0) + b0; sphygmo takes the stated law's viscous term by Crank–Nicolson, while openBF's discrete step
 //! amounts to twice that Γ ([`crate::solver::kelvin_voigt`]).
 
+use crate::network::limits::{self, Limit};
 use crate::network::{
     Blood, Daughter, FrictionChoice, Grid, InletDescription, InletKind, Junction, NetworkDescription, Physics,
     Reference, Segment, Site, Taper, Terminal, ThicknessLaw, TubeLawChoice, WallChoice,
@@ -56,6 +61,112 @@ pub enum ImportError {
     /// The network's topology is not a tree sphygmo can run.
     #[error("openBF network: {0}")]
     Topology(String),
+    /// A number outside its range (in openBF's SI units): `place` is e.g. "vessel `aorta`", "blood", "inlet file".
+    #[error("openBF {place}: key `{key}`: {message}")]
+    OutOfRange { place: String, key: String, message: String },
+}
+
+/// Check one number against a description range converted to SI by `factor` (description unit → SI unit).
+fn check(place: &str, key: &str, value: f64, limit: &Limit, factor: f64, unit: &'static str) -> Result<(), ImportError> {
+    match limit.scaled(factor, unit).violation(value) {
+        None => Ok(()),
+        Some(message) => Err(ImportError::OutOfRange { place: place.into(), key: key.into(), message }),
+    }
+}
+
+/// The ranges of every number of an openBF configuration, in its SI units, before anything is converted.
+fn check_ranges(config: &Config) -> Result<(), ImportError> {
+    check("blood", "rho", config.blood.rho, &limits::DENSITY, 1000.0, "kg/m³")?;
+    check("blood", "mu", config.blood.mu, &limits::VISCOSITY, 0.1, "Pa·s")?;
+    let s = &config.solver;
+    check("solver", "Ccfl", s.Ccfl, &Limit { lo: 1e-3, hi: 1.0, unit: "" }, 1.0, "")?;
+    check("solver", "convergence_tolerance", s.convergence_tolerance, &Limit { lo: 0.0, hi: 1e6, unit: "" }, 1.0, "")?;
+    // Radii from the area range: r = √(A/π), cm → m.
+    let radius = Limit {
+        lo: (limits::AREA.lo / std::f64::consts::PI).sqrt() / 100.0,
+        hi: (limits::AREA.hi / std::f64::consts::PI).sqrt() / 100.0,
+        unit: "m",
+    };
+    let pressure = 1.0 / PA_TO_MMHG;
+    for v in &config.network {
+        let place = format!("vessel `{}`", v.label);
+        let place = place.as_str();
+        check(place, "L", v.L, &limits::LENGTH, 0.01, "m")?;
+        check(place, "E", v.E, &limits::YOUNG_MODULUS, 0.1, "Pa")?;
+        for (key, r) in [("R0", v.R0), ("Rp", v.Rp), ("Rd", v.Rd)] {
+            if let Some(r) = r {
+                check(place, key, r, &radius, 1.0, "m")?;
+            }
+        }
+        if let Some(h) = v.h0 {
+            check(place, "h0", h, &limits::WALL_THICKNESS, 0.01, "m")?;
+        }
+        if let Some(m) = v.M {
+            if !(2..limits::MAX_SEGMENT_NODES).contains(&m) {
+                return Err(ImportError::OutOfRange {
+                    place: place.into(),
+                    key: "M".into(),
+                    message: format!(
+                        "must lie in [2, {}] cells (at most {} nodes per vessel), got {m}",
+                        limits::MAX_SEGMENT_NODES - 1,
+                        limits::MAX_SEGMENT_NODES
+                    ),
+                });
+            }
+        }
+        for (key, x) in [("Pext", v.Pext), ("Pout", v.Pout)] {
+            if let Some(x) = x {
+                check(place, key, x, &limits::REFERENCE_PRESSURE, pressure, "Pa")?;
+            }
+        }
+        for (key, g) in [("gamma_profile", v.gamma_profile), ("gamma profile", v.gamma_profile_v1)] {
+            if let Some(g) = g {
+                check(place, key, g, &limits::PROFILE_GAMMA, 1.0, "")?;
+            }
+        }
+        if let Some(rt) = v.Rt {
+            if !(rt.is_finite() && (-1.0..1.0).contains(&rt)) {
+                return Err(ImportError::OutOfRange {
+                    place: place.into(),
+                    key: "Rt".into(),
+                    message: format!("must lie in [−1, 1), got {rt}"),
+                });
+            }
+        }
+        let resistance = 1.0 / SI_RESISTANCE_TO_PRU;
+        if let Some(r1) = v.R1 {
+            check(place, "R1", r1, &limits::CHARACTERISTIC_IMPEDANCE, resistance, "Pa·s/m³")?;
+        }
+        if let Some(r2) = v.R2 {
+            check(place, "R2", r2, &limits::RESISTANCE, resistance, "Pa·s/m³")?;
+        }
+        if let Some(cc) = v.Cc {
+            check(place, "Cc", cc, &limits::TERMINAL_COMPLIANCE, 1.0 / SI_COMPLIANCE_TO_ML_MMHG, "m³/Pa")?;
+        }
+    }
+    Ok(())
+}
+
+/// The inlet samples: a period in range, flows in range, not too many.
+fn check_inlet(inlet: &[(f64, f64)], period: f64) -> Result<(), ImportError> {
+    let place = "inlet file";
+    if inlet.len() > limits::MAX_INLET_SAMPLES {
+        return Err(ImportError::Inlet {
+            line: 0,
+            message: format!("has {} samples, more than the limit of {}", inlet.len(), limits::MAX_INLET_SAMPLES),
+        });
+    }
+    check(place, "period (last time − first time)", period, &limits::PERIOD, 1.0, "s")?;
+    for (k, (_, q)) in inlet.iter().enumerate() {
+        if let Some(message) = limits::INLET_FLOW.scaled(1e-6, "m³/s").violation(*q) {
+            return Err(ImportError::OutOfRange {
+                place: place.into(),
+                key: "Q".into(),
+                message: format!("sample {} {message}", k + 1),
+            });
+        }
+    }
+    Ok(())
 }
 
 #[derive(Debug, Deserialize)]
@@ -228,6 +339,7 @@ pub fn import(yaml: &str, inlet: &[(f64, f64)]) -> Result<Imported, ImportError>
     if net.is_empty() {
         return Err(ImportError::Topology("`network` lists no vessel".into()));
     }
+    check_ranges(&config)?;
     let rho = config.blood.rho / 1000.0;
     let mu = config.blood.mu * 10.0;
 
@@ -411,8 +523,11 @@ pub fn import(yaml: &str, inlet: &[(f64, f64)]) -> Result<Imported, ImportError>
     }
 
     // The inflow: the period is the last time; the sample at t = period starts the next cycle.
-    let period = inlet.last().expect("parse_inlet gives ≥ 3 samples").0 - inlet[0].0;
-    let t0 = inlet[0].0;
+    let Some((&(t0, _), &(t_last, _))) = inlet.first().zip(inlet.last()) else {
+        return Err(ImportError::Inlet { line: 0, message: "has no samples".into() });
+    };
+    let period = t_last - t0;
+    check_inlet(inlet, period)?;
     let samples: Vec<(f64, f64)> = inlet.iter().filter(|(t, _)| *t - t0 < period).copied().collect();
     let description = NetworkDescription {
         name: config.project_name.clone(),
