@@ -67,7 +67,14 @@ pub enum ImportError {
 }
 
 /// Check one number against a description range converted to SI by `factor` (description unit → SI unit).
-fn check(place: &str, key: &str, value: f64, limit: &Limit, factor: f64, unit: &'static str) -> Result<(), ImportError> {
+fn check(
+    place: &str,
+    key: &str,
+    value: f64,
+    limit: &Limit,
+    factor: f64,
+    unit: &'static str,
+) -> Result<(), ImportError> {
     match limit.scaled(factor, unit).violation(value) {
         None => Ok(()),
         Some(message) => Err(ImportError::OutOfRange { place: place.into(), key: key.into(), message }),

@@ -28,8 +28,8 @@
 use super::description::{NetworkDescription, Taper, TubeLawChoice};
 use super::limits;
 use super::validate::{segment_label, Problems};
-use crate::solver::tube_law::TubeLaw;
 use super::{Problem, Topology};
+use crate::solver::tube_law::TubeLaw;
 use crate::units::{ml_per_mmhg_to_cgs, mmhg_to_dyn_cm2, pru_to_cgs};
 
 /// Grid and reference-state quantities of one segment, one value per node (proximal to distal).
@@ -135,19 +135,17 @@ pub(crate) fn derive(
         // Counted in f64: a huge length over a tiny spacing must be reported, not wrapped or saturated.
         let (intervals, field) = match s.grid_intervals {
             Some(m) => (m as f64, "grid_intervals"),
-            None => (
-                (length / d.grid.target_dx_cm).round().max(d.grid.min_nodes.saturating_sub(1) as f64),
-                "length_cm",
-            ),
+            None => {
+                ((length / d.grid.target_dx_cm).round().max(d.grid.min_nodes.saturating_sub(1) as f64), "length_cm")
+            }
         };
         let nodes = intervals + 1.0;
         if !(nodes <= limits::MAX_SEGMENT_NODES as f64) {
             let why = match s.grid_intervals {
                 Some(m) => format!("{m} intervals give {nodes:.0} nodes"),
-                None => format!(
-                    "{length} cm at [grid] target_dx_cm = {} cm gives {nodes:.3e} nodes",
-                    d.grid.target_dx_cm
-                ),
+                None => {
+                    format!("{length} cm at [grid] target_dx_cm = {} cm gives {nodes:.3e} nodes", d.grid.target_dx_cm)
+                }
             };
             p.add(
                 segment_label(d, i),
@@ -365,14 +363,21 @@ fn check_wall(d: &NetworkDescription, i: usize, g: &SegmentGeometry, b: f64, p0:
     for j in 0..g.nodes() {
         let (h, c) = (g.thickness_cm[j], g.c0_cm_s[j]);
         if s.young_modulus_dyn_cm2.is_some() && !(h.is_finite() && h > 0.0) {
-            p.add(segment_label(d, i), Some(field), format!("the wall thickness at node {j} is {h} cm: it must be positive"));
+            p.add(
+                segment_label(d, i),
+                Some(field),
+                format!("the wall thickness at node {j} is {h} cm: it must be positive"),
+            );
             return;
         }
         if let Some(why) = limits::WAVE_SPEED.violation(c) {
             p.add(
                 segment_label(d, i),
                 Some(field),
-                format!("gives the reference wave speed c0 at node {j} (r = {:.4} cm, h = {h} cm), which {why}", g.radius_cm[j]),
+                format!(
+                    "gives the reference wave speed c0 at node {j} (r = {:.4} cm, h = {h} cm), which {why}",
+                    g.radius_cm[j]
+                ),
             );
             return;
         }

@@ -41,15 +41,14 @@ impl Limit {
         if self.contains(v) {
             return None;
         }
-        let u = |x: f64| if self.unit.is_empty() { format!("{x}") } else { format!("{x} {}", self.unit) };
-        let (lo, hi) = (short(self.lo), short(self.hi));
-        let range =
-            if self.unit.is_empty() { format!("[{lo}, {hi}]") } else { format!("[{lo}, {hi}] {}", self.unit) };
+        let u = |x: f64| if self.unit.is_empty() { show(x) } else { format!("{} {}", show(x), self.unit) };
+        let (lo, hi) = (show(short(self.lo)), show(short(self.hi)));
+        let range = if self.unit.is_empty() { format!("[{lo}, {hi}]") } else { format!("[{lo}, {hi}] {}", self.unit) };
         Some(if !v.is_finite() {
-            format!("must be a finite number in {range}, got {v}")
+            format!("must be a finite number, got {v}; its range is {range}")
         } else if self.lo > 0.0 && v <= 0.0 {
             // Kept in these words: a zero or negative size is the commonest slip, and messages have said so.
-            format!("must be a positive number in {range}, got {}", u(v))
+            format!("must be a positive number, got {}; its range is {range}", u(v))
         } else {
             format!("must lie in {range}, got {}", u(v))
         })
@@ -59,6 +58,15 @@ impl Limit {
 /// A bound to six significant digits: converted bounds (0.01 cm²·… in SI) print without rounding noise.
 fn short(x: f64) -> f64 {
     format!("{x:.5e}").parse().unwrap_or(x)
+}
+
+/// A number as a user reads it: 1e30 rather than thirty-one digits, 0.25 as it is.
+pub fn show(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-3..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
 }
 
 /// The pressures a run can reach (mmHg): the solver's divergence check stops a run outside −50…400 mmHg.

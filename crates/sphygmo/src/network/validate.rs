@@ -323,7 +323,10 @@ pub(crate) fn validate(d: &NetworkDescription) -> Result<Topology, Vec<Problem>>
                 p.add(
                     segment_label(d, i),
                     None,
-                    format!("is disconnected: no path of junctions leads to it from the root segment {}", d.segments[r].id),
+                    format!(
+                        "is disconnected: no path of junctions leads to it from the root segment {}",
+                        d.segments[r].id
+                    ),
                 );
             }
         }
