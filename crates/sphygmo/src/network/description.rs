@@ -5,6 +5,9 @@
 //! a clinical unit (mmHg, ml, bpm, PRU = mmHg·s/ml, ml/mmHg, mmHg/ml) and CGS otherwise (cm, cm², dyn/cm², poise).
 //! Unknown fields are refused, so that a typo never passes silently.
 //!
+//! Every number has a documented range (the "Range:" line of its field; the values live in [`super::limits`] and
+//! the table in DESIGN-NOTES.md), which validation enforces.
+//!
 //! The thesis's input files `element_data` and `bifurc_data` (Tables 3.1 and 3.3) map onto `[[segment]]` and
 //! `[[junction]]`; Table 3.5 onto `[loop]`; Section 3.1.5 and Table 4.1 onto `[heart]`.
 
@@ -59,8 +62,10 @@ pub struct NetworkDescription {
 #[serde(deny_unknown_fields)]
 pub struct Reference {
     /// P0: the internal pressure at which segment areas and wave speeds are given (thesis: 100 mmHg).
+    /// Range: −50 to 400 mmHg (`limits::REFERENCE_PRESSURE`).
     pub pressure_mmhg: f64,
     /// Pv: the venous pressure against which terminal resistances and leakage are derived (Table 4.1: 8 mmHg).
+    /// Range: −50 to 400 mmHg, and at most `pressure_mmhg`.
     pub venous_pressure_mmhg: f64,
 }
 
@@ -68,8 +73,10 @@ pub struct Reference {
 #[serde(deny_unknown_fields)]
 pub struct Blood {
     /// ρ in g/cm³ (thesis 1.04).
+    /// Range: 0.5 to 2 g/cm³.
     pub density_g_cm3: f64,
     /// μ in poise = g/(cm·s) (thesis 0.04; DESIGN §1 on the misprinted "0.04 cp").
+    /// Range: 1e-6 to 1 P (the verification's nearly inviscid tubes use 1e-6).
     pub viscosity_poise: f64,
 }
 
@@ -77,10 +84,13 @@ pub struct Blood {
 #[serde(deny_unknown_fields)]
 pub struct Wall {
     /// Wall thickness as a linear function of inner radius, h = slope·r + intercept (Figure 3.2; DESIGN §3).
+    /// Range: 0 to 2 (with the intercept not both zero).
     pub thickness_slope: f64,
+    /// Range: 0 to 5 cm.
     pub thickness_intercept_cm: f64,
     /// Relative pressure dependence of the wave speed (2.2.9): c(P) = c0·(1 + b·(P − P0)), b in 1/mmHg.
     /// With b = 0 the tube law is the plain exponential A = A0·exp((P − P0)/(ρc0²)) (DESIGN §4).
+    /// Range: −0.1 to 0.1 1/mmHg, and c(P)/c0 at least 0.1 over −50…400 mmHg.
     #[serde(default)]
     pub wave_speed_pressure_slope_per_mmhg: f64,
 }
@@ -92,13 +102,16 @@ pub struct Physics {
     pub friction: FrictionChoice,
     /// γ of the assumed velocity profile (friction = "profile"): F = 2(γ+2)πμu/(ρA); 2 is Poiseuille's, 9 openBF's
     /// usual plug-like profile.
+    /// Range: 0.1 to 100.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub profile_gamma: Option<f64>,
     pub wall: WallChoice,
     /// The Kelvin–Voigt wall's viscosity Γ = b1/(2r0) + b0 (wall = "kelvin-voigt", openBF's law): b0 in dyn·s/cm.
+    /// Range: 0 to 1e7 dyn·s/cm.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub kelvin_voigt_b0_dyn_s_cm: Option<f64>,
     /// b1 in dyn·s (Γ's part inversely proportional to the reference radius r0).
+    /// Range: 0 to 1e7 dyn·s.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub kelvin_voigt_b1_dyn_s: Option<f64>,
 }
@@ -135,10 +148,13 @@ pub struct InletDescription {
     /// The root segment.
     pub segment: u32,
     /// The cardiac period (s); must exceed the last sample time.
+    /// Range: 0.05 to 60 s.
     pub period_s: f64,
     /// Sample times in [0, period), increasing (s).
+    /// Range: finite, increasing, in [0, period); at most 1e6 samples.
     pub time_s: Vec<f64>,
     /// Flow at each sample (ml/s).
+    /// Range: −1e4 to 1e4 ml/s, one per time.
     pub flow_ml_s: Vec<f64>,
 }
 
@@ -208,7 +224,9 @@ impl Taper {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Grid {
+    /// Range: 1e-3 to 100 cm; the grid it gives must have at most 1e5 nodes per segment and 1e6 in all.
     pub target_dx_cm: f64,
+    /// Range: 3 to 10 000.
     pub min_nodes: usize,
 }
 
@@ -225,20 +243,25 @@ pub struct Segment {
     pub id: u32,
     pub name: String,
     /// Anatomical length, before the junctions' entry/exit lengths are taken off its ends (Section 3.1.3).
+    /// Range: 0.01 to 1000 cm; at least 0.01 cm must remain after the entry lengths.
     pub length_cm: f64,
     /// Area at the reference pressure at the proximal and distal ends.
+    /// Range: 1e-4 to 100 cm² (both ends).
     pub proximal_area_cm2: f64,
     pub distal_area_cm2: f64,
     /// Young's modulus E; c0 then follows from Moens–Korteweg (3.1.1) with the wall-thickness law.
+    /// Range: 1e3 to 1e10 dyn/cm², and the c0 it gives at every node within `wave_speed_cm_s`'s range.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub young_modulus_dyn_cm2: Option<f64>,
     /// Alternatively, the reference wave speed c0 directly (uniform along the segment).
+    /// Range: 100 to 1e5 cm/s; the tube law must keep a positive, finite area and wave speed over −50…400 mmHg.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wave_speed_cm_s: Option<f64>,
     /// The elastic tube law; the thesis's exponential law by default.
     #[serde(default, skip_serializing_if = "TubeLawChoice::is_default")]
     pub tube_law: TubeLawChoice,
     /// The wall thickness h (cm), uniform along the segment, instead of the `[wall]` thickness law (with E).
+    /// Range: 1e-4 to 10 cm.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wall_thickness_cm: Option<f64>,
     /// A thickness law of the segment's own, evaluated at each node's radius, instead of the `[wall]` law (with E).
@@ -249,13 +272,16 @@ pub struct Segment {
     #[serde(default, skip_serializing_if = "Taper::is_default")]
     pub taper: Taper,
     /// This many grid intervals instead of the `[grid]` spacing (openBF's `M` − 1).
+    /// Range: 2 to 99 999 (at most 1e5 nodes per segment).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grid_intervals: Option<usize>,
     /// Murray's-law constant K = Q/r³ (3.1.6); 0 means no transmural leakage.
+    /// Range: 0 to 1e4 1/s.
     #[serde(default)]
     pub murray_k_per_s: f64,
     /// The segment stands for a symmetric left/right pair (Figure 3.1, dashed): it and everything downstream of it
     /// are simulated once, and its parent junction counts its flux twice.
+    /// Range: not on the root segment; at most 10 mirrored segments on any path (1024 copies).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub mirrored: bool,
 }
@@ -267,6 +293,7 @@ pub struct Junction {
     pub id: u32,
     pub parent: u32,
     /// x1: the parent's exit length into the junction's control volume.
+    /// Range: 0 to 100 cm.
     pub parent_entry_length_cm: f64,
     #[serde(rename = "daughter", default)]
     pub daughters: Vec<Daughter>,
@@ -277,10 +304,13 @@ pub struct Junction {
 pub struct Daughter {
     pub segment: u32,
     /// Kc, Wolf's contraction coefficient, in (0, 1]: k = (1 − 1/Kc)², f = 1/Kc² (2.3.10)–(2.3.11).
+    /// Range: 0.1 to 1.
     pub contraction: f64,
     /// xn: the daughter's entry length in the control volume.
+    /// Range: 0 to 100 cm.
     pub entry_length_cm: f64,
     /// C in Pedley's dissipation factor (2.3.4)–(2.3.6); 1.85 in the thesis.
+    /// Range: 0 to 100.
     pub pedley_c: f64,
 }
 
@@ -297,18 +327,23 @@ pub struct Daughter {
 pub struct Terminal {
     pub segment: u32,
     /// Rs, the peripheral resistance.
+    /// Range: 1e-12 to 1e5 PRU.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub resistance_pru: Option<f64>,
     /// Rs·Cs, the windkessel time constant (DESIGN §6 reads the thesis's "Cs = 0.35" as 0.35 s).
+    /// Range: 1e-6 to 100 s.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_constant_s: Option<f64>,
     /// Cs directly, instead of the time constant.
+    /// Range: 1e-12 to 100 ml/mmHg.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub compliance_ml_mmhg: Option<f64>,
     /// Z0, instead of the matched ρc/A.
+    /// Range: 0 to 1e5 PRU.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub characteristic_impedance_pru: Option<f64>,
     /// Rt in [−1, 1): a purely resistive terminal that reflects the fraction Rt (no other field with it).
+    /// Range: [−1, 1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reflection_coefficient: Option<f64>,
 }
@@ -320,17 +355,23 @@ pub struct Terminal {
 pub struct Heart {
     /// The root segment, whose proximal end is the aortic valve.
     pub segment: u32,
+    /// Range: 10 to 300 bpm.
     pub heart_rate_bpm: f64,
     /// Ω: the fraction of the cardiac cycle taken by the half-sine isovolumic elastance E*(t).
+    /// Range: 0.05 to 0.95.
     pub systolic_fraction: f64,
     /// Pth, the transthoracic pressure (negative).
+    /// Range: −50 to 20 mmHg.
     pub transthoracic_pressure_mmhg: f64,
     /// C_sinus, the aortic root compliance once the valve leaflets are fully distended (2.3.18).
+    /// Range: 0.005 to 1 ml/mmHg (Table 4.1: 0.0133–0.4).
     pub sinus_compliance_ml_mmhg: f64,
     /// The unsteady-Bernoulli length a of the root condition (2.3.15), in aortic-root radii (thesis: 3).
+    /// Range: 0.1 to 20 radii.
     pub valve_inertance_length_radii: f64,
     /// Backflow through the aortic valve before its leaflets are fully distended and hold (end of phase 3,
     /// Section 2.3.2.a; the thesis gives no criterion, see DESIGN-NOTES.md).
+    /// Range: 0 to 20 ml.
     pub valve_closing_volume_ml: f64,
     pub left: Ventricle,
     pub right: Ventricle,
@@ -340,12 +381,16 @@ pub struct Heart {
 #[serde(deny_unknown_fields)]
 pub struct Ventricle {
     /// Peak isovolumic elastance of E*(t).
+    /// Range: 0.05 to 50 mmHg/ml.
     pub e_max_mmhg_ml: f64,
     /// Diastolic elastance.
+    /// Range: 0.001 to 5 mmHg/ml, and below `e_max_mmhg_ml`.
     pub e_min_mmhg_ml: f64,
     /// Zero-pressure filling volume V0.
+    /// Range: 0 to 300 ml.
     pub v0_ml: f64,
     /// σ in (2.3.21), the ejection-rate (myocardial viscosity) factor; the right ventricle has none in the thesis.
+    /// Range: 0 to 0.05 s/ml.
     #[serde(default)]
     pub viscosity_s_ml: f64,
 }
@@ -356,17 +401,25 @@ pub struct Ventricle {
 pub struct LumpedLoop {
     /// The venous pressure the loop starts from. With C_v dominating the loop, this fixes the stressed blood
     /// volume, and so, through venous return, the cardiac output of the closed circulation.
+    /// Range: 0 to 50 mmHg.
     pub initial_venous_pressure_mmhg: f64,
     /// C_v, systemic venous compliance.
+    /// Range: 0.1 to 1000 ml/mmHg.
     pub venous_compliance_ml_mmhg: f64,
     /// R_v (thesis R_ri), systemic venous resistance into the right ventricle.
+    /// Range: 1e-4 to 10 PRU.
     pub venous_resistance_pru: f64,
     /// R_ro, right heart outflow resistance.
+    /// Range: 1e-4 to 10 PRU.
     pub right_outflow_resistance_pru: f64,
+    /// Range: 0.1 to 1000 ml/mmHg.
     pub pulmonary_artery_compliance_ml_mmhg: f64,
+    /// Range: 1e-4 to 10 PRU.
     pub pulmonary_artery_resistance_pru: f64,
+    /// Range: 0.1 to 1000 ml/mmHg.
     pub pulmonary_venous_compliance_ml_mmhg: f64,
     /// R_pv (thesis R_li), pulmonary venous resistance into the left ventricle through the mitral valve.
+    /// Range: 1e-4 to 10 PRU.
     pub pulmonary_venous_resistance_pru: f64,
 }
 
@@ -376,6 +429,7 @@ pub struct LumpedLoop {
 pub struct Site {
     pub name: String,
     pub segment: u32,
+    /// Range: 0 to 1.
     pub fraction: f64,
 }
 
