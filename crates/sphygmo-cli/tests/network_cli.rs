@@ -96,3 +96,141 @@ fn a_missing_file_is_a_clear_error() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("cannot read /nonexistent/net.toml"), "{stderr}");
 }
+
+/// The y-bifurcation with one substitution, written to a file of its own.
+fn variant(dir: &Path, name: &str, from: &str, to: &str) -> PathBuf {
+    let base = std::fs::read_to_string(repo_tests_dir().join("networks/y-bifurcation.toml")).unwrap();
+    assert!(base.contains(from), "{name}: {from:?} is not in the y-bifurcation");
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, base.replacen(from, to, 1)).unwrap();
+    path
+}
+
+/// `check` and `simulate` both refuse it: exit code 1 (not a panic's 101), the message naming `expect`.
+fn assert_refused(path: &Path, expect: &str) {
+    let p = path.to_str().unwrap();
+    for args in [vec!["network", "check", p], vec!["simulate", "--network", p, "--beats", "1"]] {
+        let out = sphygmo(&args);
+        let text = format!("{}{}", stdout(&out), stderr(&out)).replace(p, "FILE");
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {text}");
+        assert!(!text.contains("panicked"), "{args:?}: {text}");
+        assert!(text.contains(expect), "{args:?}: expected {expect:?} in\n{text}");
+    }
+}
+
+#[test]
+fn out_of_range_fields_are_refused_with_field_value_and_unit() {
+    let dir = temp_dir("ranges");
+    let cases = [
+        (
+            "length",
+            "length_cm = 15.0",
+            "length_cm = 1e30",
+            "field `length_cm`: must lie in [0.01, 1000] cm, got 1e30 cm",
+        ),
+        ("nan", "distal_area_cm2 = 2.0", "distal_area_cm2 = nan", "field `distal_area_cm2`: must be a finite number"),
+        (
+            "sinus",
+            "sinus_compliance_ml_mmhg = 0.0667",
+            "sinus_compliance_ml_mmhg = 1e9",
+            "heart, field `sinus_compliance_ml_mmhg`: must lie in [0.005, 1] ml/mmHg, got 1e9 ml/mmHg",
+        ),
+        (
+            "density",
+            "density_g_cm3 = 1.04",
+            "density_g_cm3 = 1e-30",
+            "blood, field `density_g_cm3`: must lie in [0.5, 2] g/cm³, got 1e-30 g/cm³",
+        ),
+        (
+            "modulus",
+            "young_modulus_dyn_cm2 = 4.0e6",
+            "young_modulus_dyn_cm2 = 1e30",
+            "segment 1 (\"aorta\"), field `young_modulus_dyn_cm2`: must lie in [1000, 1e10] dyn/cm², got 1e30",
+        ),
+        (
+            "loop",
+            "venous_compliance_ml_mmhg = 100.0",
+            "venous_compliance_ml_mmhg = -3",
+            "loop, field `venous_compliance_ml_mmhg`: must be a positive number",
+        ),
+        (
+            "fraction",
+            "fraction = 0.0",
+            "fraction = -0.5",
+            "site \"root\", field `fraction`: must lie in [0, 1], got -0.5",
+        ),
+        ("emin", "e_min_mmhg_ml = 0.1", "e_min_mmhg_ml = 1e300", "heart.left, field `e_min_mmhg_ml`"),
+        (
+            "soft",
+            "young_modulus_dyn_cm2 = 4.0e6",
+            "young_modulus_dyn_cm2 = 1.0e4",
+            "field `young_modulus_dyn_cm2`: gives the reference wave speed c0 at node 0",
+        ),
+    ];
+    for (name, from, to, expect) in cases {
+        assert_refused(&variant(&dir, name, from, to), expect);
+    }
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn grids_too_large_are_refused_before_allocation() {
+    let dir = temp_dir("grids");
+    // 46 M nodes used to pass `check` and abort `simulate` allocating 5.4 GB.
+    let tiny_dx = variant(&dir, "tiny-dx", "[heart]", "[grid]\ntarget_dx_cm = 1e-5\nmin_nodes = 3\n\n[heart]");
+    assert_refused(&tiny_dx, "grid, field `target_dx_cm`: must lie in [0.001, 100] cm, got 1e-5 cm");
+    let intervals = variant(&dir, "intervals", "length_cm = 15.0", "length_cm = 15.0\ngrid_intervals = 1000000000000");
+    assert_refused(&intervals, "field `grid_intervals`: 1000000000000 intervals give 1000000000001 nodes, more than the limit of 100000 nodes per segment");
+    let min_nodes = variant(
+        &dir,
+        "min-nodes",
+        "[heart]",
+        "[grid]\ntarget_dx_cm = 1.0\nmin_nodes = 18446744073709551615\n\n[heart]",
+    );
+    assert_refused(&min_nodes, "grid, field `min_nodes`: must be at most 10000");
+    // In range field by field, too many nodes together: 28 segments of 100 000 nodes.
+    let total = repo_tests_dir().join("broken-networks/huge-total-nodes.toml");
+    assert_refused(&total, "more than the limit of 1000000 in total");
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn structural_nonsense_is_refused() {
+    let dir = temp_dir("structure");
+    let cases = [
+        (
+            "mirrored-root",
+            "length_cm = 20.0",
+            "length_cm = 20.0\nmirrored = true",
+            "segment 1 (\"aorta\"), field `mirrored`: the root segment (fed by the heart) cannot be mirrored",
+        ),
+        (
+            "root-daughter",
+            "[heart]\nsegment = 1",
+            "[heart]\nsegment = 3",
+            "the root segment 3 (\"right branch\") is a daughter of junction 1",
+        ),
+        (
+            "u32-max",
+            "[heart]\nsegment = 1",
+            "[heart]\nsegment = 4294967295",
+            "heart, field `segment`: unknown segment id 4294967295",
+        ),
+        (
+            "entry",
+            "parent_entry_length_cm = 0.5",
+            "parent_entry_length_cm = 25.0",
+            "segment 1 (\"aorta\"), field `length_cm`: 20 cm is used up by its junctions' entry lengths",
+        ),
+        (
+            "entry-sum",
+            "\nentry_length_cm = 0.5",
+            "\nentry_length_cm = 14.996",
+            "segment 2 (\"left branch\"), field `length_cm`: 15 cm is used up",
+        ),
+    ];
+    for (name, from, to, expect) in cases {
+        assert_refused(&variant(&dir, name, from, to), expect);
+    }
+    std::fs::remove_dir_all(dir).ok();
+}
