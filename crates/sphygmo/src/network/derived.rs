@@ -425,8 +425,7 @@ fn check_finite(
         }
     }
     for t in terminals.iter().flatten() {
-        let term = d.terminals.iter().find(|x| d.segments.get(t.segment).is_some_and(|s| s.id == x.segment));
-        let loc = format!("terminal on segment {}", term.map_or(0, |x| x.segment));
+        let loc = format!("terminal on segment {}", d.segments[t.segment].id);
         let values = [
             ("Z0", t.z0_cgs / crate::units::DYN_CM2_PER_MMHG, "PRU"),
             ("Rs", t.resistance_cgs / crate::units::DYN_CM2_PER_MMHG, "PRU"),
