@@ -285,3 +285,70 @@ fn refuses_incomplete_kelvin_voigt_walls_and_conflicting_thickness() {
     d.physics = Some(physics(WallChoice::KelvinVoigt, Some(600.0), Some(150.0)));
     Network::new(d).expect("a complete Kelvin–Voigt wall");
 }
+
+/// A chain of `n` segments, each the only daughter of the one before, the last with a terminal; `mirrored` on all
+/// but the root.
+fn mirrored_chain(n: u32) -> NetworkDescription {
+    let mut d = standard_case_description();
+    let template = d.segments[0].clone();
+    d.segments = (1..=n)
+        .map(|id| Segment { id, name: format!("link {id}"), length_cm: 2.0, mirrored: id > 1, ..template.clone() })
+        .collect();
+    d.junctions = (1..n)
+        .map(|id| Junction {
+            id,
+            parent: id,
+            parent_entry_length_cm: 0.0,
+            daughters: vec![Daughter { segment: id + 1, contraction: 1.0, entry_length_cm: 0.0, pedley_c: 0.0 }],
+        })
+        .collect();
+    let mut terminal = d.terminals[0].clone();
+    terminal.segment = n;
+    terminal.resistance_pru = Some(1.0);
+    d.terminals = vec![terminal];
+    d.sites.clear();
+    d
+}
+
+#[test]
+fn refuses_mirroring_nested_beyond_the_limit_and_a_mirrored_root() {
+    // 10 nested mirrorings (1024 copies) are allowed, 11 are not.
+    Network::new(mirrored_chain(11)).expect("1024 copies");
+    let p = match Network::new(mirrored_chain(12)) {
+        Err(NetworkError::Invalid(p)) => p,
+        other => panic!("expected problems, got {other:?}"),
+    };
+    assert_mentions(&p, "segment 12 (\"link 12\"), field `mirrored`: stands for 2048 anatomical copies");
+    let p = broken(|d| d.segments[0].mirrored = true);
+    assert_mentions(
+        &p,
+        "segment 1 (\"ascending aorta\"), field `mirrored`: the root segment (fed by the heart) cannot",
+    );
+}
+
+#[test]
+fn grid_limits_are_checked_before_allocation() {
+    // 1e30 cm is out of range; within range, 1000 cm at 1e-3 cm is 1e6 nodes in one segment.
+    let p = broken(|d| d.segments[3].length_cm = 1e30);
+    assert_mentions(&p, "segment 4 (\"abdominal aorta\"), field `length_cm`: must lie in [0.01, 1000] cm, got 1e30 cm");
+    let p = broken(|d| {
+        d.grid.target_dx_cm = 1e-3;
+        d.segments[3].length_cm = 1000.0;
+    });
+    assert_mentions(&p, "more than the limit of 100000 nodes per segment");
+    let p = broken(|d| d.segments[3].grid_intervals = Some(usize::MAX));
+    assert_mentions(&p, "field `grid_intervals`: 18446744073709551615 intervals give 18446744073709551616 nodes");
+    // Every segment within its limit, the network over the total.
+    let p = broken(|d| d.segments.iter_mut().for_each(|s| s.grid_intervals = Some(50_000)));
+    assert_mentions(&p, "nodes over the 28 segments, more than the limit of 1000000 in total");
+}
+
+#[test]
+fn range_messages_name_value_and_unit() {
+    let p = broken(|d| d.heart.as_mut().unwrap().sinus_compliance_ml_mmhg = 1e9);
+    assert_mentions(&p, "heart, field `sinus_compliance_ml_mmhg`: must lie in [0.005, 1] ml/mmHg, got 1e9 ml/mmHg");
+    let p = broken(|d| d.blood.viscosity_poise = f64::NAN);
+    assert_mentions(&p, "blood, field `viscosity_poise`: must be a finite number, got NaN");
+    let p = broken(|d| d.junctions[0].daughters[0].pedley_c = 1e308);
+    assert_mentions(&p, "junction 1, daughter 1, field `pedley_c`: must lie in [0, 100], got 1e308");
+}
