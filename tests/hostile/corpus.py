@@ -442,8 +442,20 @@ def set_family(r):
     names = [l.split()[0] for l in out.splitlines()[1:] if l.strip() and not l.startswith(" ")]
     names = [n for n in names if re.match(r"^[a-z_0-9]+$", n)]
     for n in names:
-        for v in ["nan", "inf", "-inf", "1e308", "-1e308", "abc", "", "1e-320"]:
+        for v in ["nan", "inf", "-inf", "1e308", "-1e308", "abc", ""]:
             r.expect_error("set", f"{n}={v}", ["simulate", "--network", Y, "--set", f"{n}={v}", "--beats", "1", "--allow-unconverged"])
+        # A denormal: numerically zero, which some parameters (a pressure, a dead volume) may legitimately be.
+        d = r.tmp("set")
+        args = ["simulate", "--network", Y, "--set", f"{n}=1e-320", "--beats", "2", "--allow-unconverged", "--out", d / "o"]
+        code, out, err, _ = r.run(args)
+        c = r.crash(code, err)
+        if c:
+            r.record("set", f"{n}=1e-320", c, err[-300:])
+        elif code != 0:
+            r.record("set", f"{n}=1e-320", "clear error", err.strip()[:200])
+        else:
+            problem = plausible_summary(d / "o" / "summary.json")
+            r.record("set", f"{n}=1e-320", "silent nonsense" if problem else "accepted", problem or "")
     for arg in ["=1", "hr", "hr==3", "hr=72=3", "HR=72"]:
         r.expect_error("set", f"'{arg}'", ["simulate", "--network", Y, "--set", arg, "--beats", "1"])
     for flag, v in [("--cfl", "0"), ("--cfl", "2"), ("--cfl", "nan"), ("--tolerance", "0"), ("--tolerance", "-1"), ("--beats", "0"),

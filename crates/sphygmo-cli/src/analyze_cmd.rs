@@ -23,7 +23,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use crate::output::{commit_all, refuse_existing, temp_sibling};
+use crate::output::{command_line, refuse_existing, InputRecord, OutputSet};
 use crate::plot::{line_plot, Panel, Series};
 use crate::waveform_csv::Waveforms;
 
@@ -188,6 +188,8 @@ impl Pair {
 /// Where one analysis writes: `{stem}_{site}_{what}.csv`, and `.png`, `.svg` with `--plot`, in `--out DIR` or
 /// beside the input file.
 struct Outputs {
+    /// The record the outputs are made from (hashed into the manifest).
+    input: PathBuf,
     dir: PathBuf,
     name: String,
     plot: bool,
@@ -206,7 +208,7 @@ impl Outputs {
         // The site comes from a column name in the file: keep it to a plain file-name part (no `/`, no `..`).
         let site: String =
             site.chars().map(|c| if c.is_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect();
-        let o = Outputs { dir, name: format!("{stem}_{site}_{what}"), plot: out.plot };
+        let o = Outputs { input: input.to_path_buf(), dir, name: format!("{stem}_{site}_{what}"), plot: out.plot };
         let files = o.files();
         if files.iter().any(|f| same_file(f, input)) {
             bail!("the output {} would replace the input file: choose another --out", files[0].display());
@@ -229,38 +231,21 @@ impl Outputs {
         v
     }
 
-    /// Write the CSV text and, with `--plot`, the plots that `plot` draws at a stem it is given: everything to
-    /// temporary names first, then moved into place, the CSV last. A plot that fails leaves nothing behind.
+    /// Write the CSV text and, with `--plot`, the plots that `plot` draws at a stem it is given, as one
+    /// [`OutputSet`]: everything staged first and moved into place together, recorded in the folder's manifest
+    /// with the input's hash. A plot that fails leaves nothing behind.
     fn write(&self, csv_text: &str, plot: impl FnOnce(&Path) -> Result<[PathBuf; 2]>) -> Result<Vec<PathBuf>> {
-        std::fs::create_dir_all(&self.dir)
-            .with_context(|| format!("cannot create the output folder {}", self.dir.display()))?;
-        let files = self.files();
-        let mut moves = Vec::new();
+        let mut set = OutputSet::prepare(&self.dir)?;
         if self.plot {
-            // A hidden stem without an extension: the plotter appends .png and .svg to it.
-            let temp_stem = self.dir.join(format!(".{}-partial-{}", self.name, std::process::id()));
-            let drawn = plot(&temp_stem);
-            let temps = [temp_stem.with_extension("png"), temp_stem.with_extension("svg")];
-            if let Err(e) = drawn {
-                for t in &temps {
-                    let _ = std::fs::remove_file(t);
-                }
-                return Err(e.context(format!("the plot failed, so {} was not written either", files[0].display())));
-            }
-            moves.push((temps[0].clone(), files[1].clone()));
-            moves.push((temps[1].clone(), files[2].clone()));
+            let stem = set.staging_dir().join(&self.name);
+            let drawn = plot(&stem).map_err(|e| {
+                e.context(format!("the plot failed, so {} was not written either", self.csv().display()))
+            })?;
+            set.staged_plot(&drawn);
         }
-        let temp_csv = temp_sibling(&files[0]);
-        if let Err(e) = std::fs::write(&temp_csv, csv_text) {
-            let _ = std::fs::remove_file(&temp_csv);
-            for (t, _) in &moves {
-                let _ = std::fs::remove_file(t);
-            }
-            return Err(e).with_context(|| format!("cannot write {}", files[0].display()));
-        }
-        moves.push((temp_csv, files[0].clone()));
-        commit_all(&moves)?;
-        Ok(files)
+        set.write(&format!("{}.csv", self.name), csv_text.as_bytes())?;
+        let inputs = [InputRecord::file("waveforms", &self.input)?];
+        set.commit(&command_line(), &inputs)
     }
 }
 

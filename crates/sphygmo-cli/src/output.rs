@@ -283,6 +283,20 @@ pub fn utc_timestamp(time: std::time::SystemTime) -> String {
     format!("{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z", rem / 3600, rem % 3600 / 60, rem % 60)
 }
 
+/// Refuse to replace any of `paths` that exists, unless `force`: the error names the first one.
+pub fn refuse_existing(paths: &[PathBuf], force: bool) -> Result<()> {
+    if force {
+        return Ok(());
+    }
+    match paths.iter().find(|p| p.exists()) {
+        Some(p) => anyhow::bail!(
+            "{} already exists: pass --force to overwrite it, or --out DIR to write elsewhere",
+            p.display()
+        ),
+        None => Ok(()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -300,8 +314,11 @@ mod tests {
     fn timestamps_are_civil_utc() {
         let t = std::time::UNIX_EPOCH + std::time::Duration::from_secs(951_782_400); // 2000-02-29 00:00:00
         assert_eq!(utc_timestamp(t), "2000-02-29T00:00:00Z");
+        // `date -u -d @1797379199` and `@1000000000`.
         let t = std::time::UNIX_EPOCH + std::time::Duration::from_secs(1_797_379_199);
-        assert_eq!(utc_timestamp(t), "2026-12-16T23:59:59Z");
+        assert_eq!(utc_timestamp(t), "2026-12-15T23:59:59Z");
+        let t = std::time::UNIX_EPOCH + std::time::Duration::from_secs(1_000_000_000);
+        assert_eq!(utc_timestamp(t), "2001-09-09T01:46:40Z");
     }
 
     #[test]
@@ -341,32 +358,4 @@ mod tests {
         assert!(OutputSet::prepare(&dir.join("a.csv")).is_err(), "a file is not a folder");
         let _ = std::fs::remove_dir_all(&dir);
     }
-}
-
-/// Refuse to replace any of `paths` that exists, unless `force`: the error names the first one.
-pub fn refuse_existing(paths: &[PathBuf], force: bool) -> Result<()> {
-    if force {
-        return Ok(());
-    }
-    match paths.iter().find(|p| p.exists()) {
-        Some(p) => anyhow::bail!(
-            "{} already exists: pass --force to overwrite it, or --out DIR to write elsewhere",
-            p.display()
-        ),
-        None => Ok(()),
-    }
-}
-
-/// Move finished temporary files into place, in order (put the file whose presence means "complete" last). If a
-/// move fails, the temporary files not yet moved are removed.
-pub fn commit_all(moves: &[(PathBuf, PathBuf)]) -> Result<()> {
-    for (i, (temp, path)) in moves.iter().enumerate() {
-        if let Err(e) = commit(temp, path) {
-            for (t, _) in &moves[i + 1..] {
-                let _ = std::fs::remove_file(t);
-            }
-            return Err(e);
-        }
-    }
-    Ok(())
 }
