@@ -15,7 +15,7 @@
 
 use crate::build_lock::{describe, Acquired, BuildLock};
 use crate::network_cmd::NetworkArg;
-use crate::output::{ensure_dir, write_atomic};
+use crate::output::{command_line, ensure_dir, sha256_hex, update_manifest, write_atomic, InputRecord};
 use crate::simulate_cmd::PhysicsArgs;
 use crate::space_cmd::ScreenedSpaceArgs;
 use anyhow::{bail, Context, Result};
@@ -296,6 +296,15 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
     }
     let library = load_library(&args.out)?;
     print!("{}", summary(&library));
+    // The folder's manifest records the header (which lists the points; each run file is checked against it on
+    // reading) with the build's command and the network's file hash.
+    let header_bytes = std::fs::read(&header_path).with_context(|| format!("cannot read {}", header_path.display()))?;
+    update_manifest(
+        &args.out,
+        &command_line(),
+        &[InputRecord::network(args.network.network.as_deref())?],
+        &[("library.json".to_string(), header_bytes.len(), sha256_hex(&header_bytes))],
+    )?;
     Ok(ExitCode::SUCCESS)
 }
 

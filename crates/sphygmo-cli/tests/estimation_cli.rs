@@ -25,6 +25,11 @@ fn a_library_build_writes_its_runs_resumes_and_refuses_other_options() {
     assert!(o.status.success(), "{stderr}");
     assert!(stdout.contains("ran 2 point(s)") && stdout.contains("0 failed"), "{stdout}");
     assert!(out_dir.join("library.json").exists());
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("manifest.json")).unwrap()).unwrap();
+    let header = std::fs::read(out_dir.join("library.json")).unwrap();
+    assert_eq!(manifest["files"]["library.json"]["bytes"], header.len(), "the manifest records the header");
+    assert_eq!(manifest["files"]["library.json"]["inputs"][0]["what"], "network");
     let runs: Vec<_> = std::fs::read_dir(out_dir.join("runs")).unwrap().collect();
     assert_eq!(runs.len(), 2);
     // Resumed: the two are kept, one more is run.
