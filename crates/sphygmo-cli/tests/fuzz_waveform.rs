@@ -320,6 +320,24 @@ fn regression_corpus() {
         constant.push_str(&format!("{},93\n", i as f64 * 1e-3));
     }
     corpus.push(("constant", constant.into_bytes()));
+    // Found by a longer fuzz run (5000 cases): noise nearly five times the pulse pressure put a beat's maximum on
+    // its first sample, and the parabolic vertex half a sample before the onset (time to peak < 0).
+    let noisy = PulseCase {
+        hr_bpm: 98.33782005961795,
+        diastolic: 0.0,
+        pulse_pressure: 15.101346645220888,
+        dt: 0.004,
+        seconds: 1.6090611372334678,
+        t0: 0.0,
+        time_scale: 1.0,
+        pressure_scale: 1.0,
+        noise: 70.69820614168546,
+        jitter: false,
+        duplicate: false,
+        periodic: false,
+        seed: 312704354906525513,
+    };
+    corpus.push(("noise five times the pulse", noisy.csv()));
     let mut garbage = String::from("time_s,a_pressure_mmhg\n");
     for i in 0..20_000 {
         garbage.push_str(&format!("{i},{}\n", ["x", "1e400", "-0", "nan", "∞"][i % 5]));

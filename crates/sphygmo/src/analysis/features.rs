@@ -185,7 +185,10 @@ pub fn features_of_beats(
 
         // ia < ib and kmax lies in ia..=ib, so none of these ranges is empty; the fallbacks are never taken.
         let kmax = (ia..=ib).max_by(|&x, &y| p[x].total_cmp(&p[y])).unwrap_or(ia);
+        // At the beat's first or last sample the vertex may fall up to half a sample outside the beat (noise can
+        // put the maximum there): the time to peak stays within the beat.
         let (s_peak, systolic) = parabolic_vertex(&p, kmax);
+        let s_peak = s_peak.clamp(a, b);
         let kmin = (kmax..=ib).min_by(|&x, &y| p[x].total_cmp(&p[y])).unwrap_or(ib);
         let (_, diastolic) = parabolic_vertex(&p, kmin);
         let kslope = (ia..=kmax).max_by(|&x, &y| d[x].total_cmp(&d[y])).unwrap_or(ia);
