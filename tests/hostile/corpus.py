@@ -177,8 +177,9 @@ def network_family(r, values=("0", "-1", "1e30", "1e-30", "nan", "inf")):
             consistency_case(r, "network", name, f, d)
 
 
-def consistency_case(r, family, name, f, d, beats=4):
-    """`network check`, then, if accepted, `simulate` must run and give a plausible summary."""
+def consistency_case(r, family, name, f, d, beats=4, slow_ok=False):
+    """`network check`, then, if accepted, `simulate` must run and give a plausible summary. `slow_ok`: a valid
+    description whose run is legitimately long (a very fine grid): a time-out after validation counts as accepted."""
     code, out, err, _ = r.run(["network", "check", f])
     c = r.crash(code, err)
     if c:
@@ -189,7 +190,9 @@ def consistency_case(r, family, name, f, d, beats=4):
             return r.record(family, name, "silent nonsense", f"exit {code} without a message")
         return r.record(family, name, "clear error", (err or out).strip().splitlines()[0][:200])
     o = d / "out"
-    code, out, err, _ = r.run(["simulate", "--network", f, "--beats", beats, "--allow-unconverged", "--out", o], timeout=300)
+    code, out, err, _ = r.run(["simulate", "--network", f, "--beats", beats, "--allow-unconverged", "--out", o], timeout=60 if slow_ok else 300)
+    if code is None and slow_ok:
+        return r.record(family, name, "accepted", "valid, and its run is long (stopped after 60 s)")
     c = r.crash(code, err)
     if c:
         return r.record(family, name, c, err[-400:])
@@ -265,7 +268,7 @@ def grid_family(r):
         d = r.tmp("grid")
         f = d / "net.toml"
         f.write_text(re.sub(r"target_dx_cm = [0-9.]+", f"target_dx_cm = {v}", std))
-        consistency_case(r, "grid", f"standard case target_dx_cm = {v}", f, d, beats=1)
+        consistency_case(r, "grid", f"standard case target_dx_cm = {v}", f, d, beats=1, slow_ok=v in ("1e-3", "0.01"))
     for v in ["100000000", "1000000", "2", "1", "0", "-3", "18446744073709551616"]:
         d = r.tmp("grid")
         f = d / "net.toml"

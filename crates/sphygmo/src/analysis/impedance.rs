@@ -142,7 +142,7 @@ impl ImpedanceAnalyzer {
         for h in 0..=top {
             let (ph, qh) = (self.pressure[h * beats], self.flow[h * beats]);
             // One-sided amplitudes: 2|X|/N, except at 0 Hz (and at Nyquist for even N, where the bin is real).
-            let one_sided = if h == 0 || (n % 2 == 0 && h * beats == last_bin) { 1.0 } else { 2.0 };
+            let one_sided = if h == 0 || (n.is_multiple_of(2) && h * beats == last_bin) { 1.0 } else { 2.0 };
             let (pa, qa) = (one_sided * ph.norm() / n as f64, one_sided * qh.norm() / n as f64);
             let (modulus, phase_rad) = if h == 0 {
                 let z0 = ph.re / qh.re;

@@ -167,7 +167,7 @@ impl HistoryConvolution {
             return Err(KernelError::TimeNotIncreasing { time: t, previous: self.last_pushed_time });
         }
         self.last_pushed_time = t;
-        let store = self.pushed % self.stride as u64 == 0;
+        let store = self.pushed.is_multiple_of(self.stride as u64);
         self.pushed += 1;
         if !store {
             return Ok(());
