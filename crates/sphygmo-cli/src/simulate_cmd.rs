@@ -328,7 +328,13 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode> {
     }
     if let Some(set) = out.as_mut() {
         set.write("waveforms.csv", waveforms_csv(&result, result.recording.period_s).as_bytes())?;
-        let json = serde_json::to_string_pretty(&summary_json(&params, &result, &hemo, wall))?;
+        let json = serde_json::to_string_pretty(&summary_json(
+            &params,
+            &result,
+            &hemo,
+            wall,
+            net.description().heart.is_some(),
+        ))?;
         set.write("summary.json", (json + "\n").as_bytes())?;
         if args.plot {
             let dir = set.staging_dir().to_path_buf();
@@ -457,16 +463,30 @@ fn human_summary(net: &Network, r: &RunResult, h: &Hemodynamics, wall: f64) -> S
         wall,
         100.0 * r.last_change
     );
-    let _ = writeln!(
-        s,
-        "heart rate {:.1} bpm, cardiac output {:.2} L/min, stroke volume {:.1} ml, ejection fraction {:.2}",
-        h.heart_rate_bpm, h.cardiac_output_l_min, h.stroke_volume_ml, h.ejection_fraction
-    );
-    let _ = writeln!(
-        s,
-        "LV end-diastolic {:.1} ml, end-systolic {:.1} ml, peak pressure {:.1} mmHg; mean venous pressure {:.1} mmHg",
-        h.lv_edv_ml, h.lv_esv_ml, h.lv_peak_pressure_mmhg, h.mean_venous_pressure_mmhg
-    );
+    if net.description().heart.is_some() {
+        let _ = writeln!(
+            s,
+            "heart rate {:.1} bpm, cardiac output {:.2} L/min, stroke volume {:.1} ml, ejection fraction {:.2}",
+            h.heart_rate_bpm, h.cardiac_output_l_min, h.stroke_volume_ml, h.ejection_fraction
+        );
+        let _ = writeln!(
+            s,
+            "LV end-diastolic {:.1} ml, end-systolic {:.1} ml, peak pressure {:.1} mmHg; mean venous pressure {:.1} \
+             mmHg",
+            h.lv_edv_ml, h.lv_esv_ml, h.lv_peak_pressure_mmhg, h.mean_venous_pressure_mmhg
+        );
+    } else {
+        // No ventricle: the root is fed by a prescribed inflow, which sets the rate and the output.
+        let _ = writeln!(
+            s,
+            "driven by a prescribed inflow (no ventricle): period {:.3} s ({:.1} per min), mean inflow {:.2} L/min, \
+             {:.2} ml per cycle",
+            60.0 / h.heart_rate_bpm,
+            h.heart_rate_bpm,
+            h.cardiac_output_l_min,
+            h.stroke_volume_ml
+        );
+    }
     let _ = writeln!(s, "blood volume drift over the run {:+.4} ml", r.volume_drift_ml);
     let _ = writeln!(
         s,
@@ -488,7 +508,7 @@ fn human_summary(net: &Network, r: &RunResult, h: &Hemodynamics, wall: f64) -> S
     s
 }
 
-fn summary_json(params: &Parameters, r: &RunResult, h: &Hemodynamics, wall: f64) -> serde_json::Value {
+fn summary_json(params: &Parameters, r: &RunResult, h: &Hemodynamics, wall: f64, ventricle: bool) -> serde_json::Value {
     let sites: serde_json::Map<String, serde_json::Value> =
         h.sites.iter().map(|(n, s)| (n.clone(), serde_json::to_value(s).expect("serializable"))).collect();
     let parameters: serde_json::Map<String, serde_json::Value> =
@@ -500,11 +520,14 @@ fn summary_json(params: &Parameters, r: &RunResult, h: &Hemodynamics, wall: f64)
         "heart_rate_bpm": h.heart_rate_bpm,
         "cardiac_output_l_min": h.cardiac_output_l_min,
         "stroke_volume_ml": h.stroke_volume_ml,
-        "ejection_fraction": h.ejection_fraction,
-        "lv_edv_ml": h.lv_edv_ml,
-        "lv_esv_ml": h.lv_esv_ml,
-        "lv_peak_pressure_mmhg": h.lv_peak_pressure_mmhg,
-        "mean_venous_pressure_mmhg": h.mean_venous_pressure_mmhg,
+        // Without a ventricle (a prescribed inflow) these are not applicable: null, never a number the run did not
+        // have.
+        "driven_by": if ventricle { "ventricle" } else { "prescribed inflow" },
+        "ejection_fraction": ventricle.then_some(h.ejection_fraction),
+        "lv_edv_ml": ventricle.then_some(h.lv_edv_ml),
+        "lv_esv_ml": ventricle.then_some(h.lv_esv_ml),
+        "lv_peak_pressure_mmhg": ventricle.then_some(h.lv_peak_pressure_mmhg),
+        "mean_venous_pressure_mmhg": ventricle.then_some(h.mean_venous_pressure_mmhg),
         "volume_drift_ml": r.volume_drift_ml,
         "blood_volume_ml": r.blood_volume_ml,
         "nodes": r.nodes,

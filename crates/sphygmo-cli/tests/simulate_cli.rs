@@ -252,3 +252,35 @@ fn site_names_that_would_break_the_csv_header_are_made_plain() {
     assert_eq!(header.split(',').count(), rows[0].split(',').count(), "one column per header field");
     std::fs::remove_dir_all(dir).ok();
 }
+
+#[test]
+fn a_network_driven_by_a_prescribed_inflow_reports_no_ventricle() {
+    let dir = temp_dir("inflow-summary");
+    let yaml = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/openbf/single.yaml");
+    let toml = dir.join("single.toml");
+    let out = sphygmo(&["import", "openbf", yaml.to_str().unwrap(), "--out", toml.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let o = dir.join("out");
+    let out = sphygmo(&[
+        "simulate",
+        "--network",
+        toml.to_str().unwrap(),
+        "--beats",
+        "2",
+        "--allow-unconverged",
+        "--out",
+        o.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    assert!(text.contains("driven by a prescribed inflow (no ventricle)"), "{text}");
+    assert!(!text.contains("LV end-diastolic") && !text.contains("ejection fraction"), "{text}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(o.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(json["driven_by"], "prescribed inflow");
+    for key in ["ejection_fraction", "lv_edv_ml", "lv_esv_ml", "lv_peak_pressure_mmhg"] {
+        assert!(json[key].is_null(), "{key} = {}", json[key]);
+    }
+    assert!(json["cardiac_output_l_min"].as_f64().unwrap() > 0.0);
+    std::fs::remove_dir_all(dir).ok();
+}
