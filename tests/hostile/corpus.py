@@ -12,6 +12,7 @@ counts), openbf (mutated openBF YAML and inlet files), waveform (CSV files for `
 
 Each case is classified:
 - clear error: exit code 1-3 with a message starting `error:` and no panic;
+- warned: a result given (exit 0, or 2 for `--strict`) with a `warning:` on standard error that names the reason;
 - accepted: exit 0 where the input is valid, and the output passes a plausibility check;
 - panic: exit code 101 or "panicked" in stderr;  abort: killed by a signal or an allocation failure;
 - silent nonsense: exit 0 on an input that must be refused, or an implausible result presented as one;
@@ -40,7 +41,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 Y = ROOT / "tests" / "networks" / "y-bifurcation.toml"
-OUTCOMES = ["clear error", "accepted", "mismatch", "panic", "abort", "silent nonsense", "data lost", "wrongly refused", "timeout"]
+OUTCOMES = ["clear error", "warned", "accepted", "mismatch", "panic", "abort", "silent nonsense", "data lost", "wrongly refused", "timeout"]
 BAD = {"panic", "abort", "silent nonsense", "data lost", "timeout"}
 
 
@@ -87,6 +88,9 @@ class Runner:
         c = self.crash(code, err)
         if c:
             return self.record(family, name, c, err[-400:])
+        if code in (0, 2) and "warning:" in err:
+            first = next(l for l in err.splitlines() if "warning:" in l)
+            return self.record(family, name, "warned", first[:200])
         if code == 0:
             return self.record(family, name, "silent nonsense", "exit 0: " + out[-300:])
         if not err.strip().startswith("error:") and "error:" not in err:
@@ -118,13 +122,19 @@ def plausible_summary(path):
     def num(v):
         return isinstance(v, (int, float)) and math.isfinite(v)
 
-    for k in ["heart_rate_bpm", "cardiac_output_l_min", "stroke_volume_ml", "ejection_fraction", "volume_drift_ml"]:
+    ventricle = s.get("driven_by", "ventricle") == "ventricle"
+    keys = ["heart_rate_bpm", "cardiac_output_l_min", "stroke_volume_ml", "volume_drift_ml"]
+    if ventricle:
+        keys.append("ejection_fraction")
+    elif any(s.get(k) is not None for k in ["ejection_fraction", "lv_edv_ml", "lv_esv_ml"]):
+        return "a ventricle's values reported for a network without one"
+    for k in keys:
         if k in s and not num(s[k]):
             return f"{k} = {s[k]}"
-    if s.get("ejection_fraction") is not None and num(s["ejection_fraction"]) and not (0 < s["ejection_fraction"] <= 1):
+    if ventricle and num(s.get("ejection_fraction")) and not (0 < s["ejection_fraction"] <= 1):
         return f"ejection fraction {s['ejection_fraction']}"
     for k in ["lv_edv_ml", "lv_esv_ml"]:
-        if num(s.get(k, 0)) and s.get(k, 0) < 0:
+        if num(s.get(k)) and s[k] < 0:
             return f"{k} = {s[k]}"
     for name, site in s.get("sites", {}).items():
         for k, v in site.items():
