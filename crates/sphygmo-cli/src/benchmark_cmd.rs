@@ -135,6 +135,32 @@ pub struct RunControl {
     pub max_cycles: usize,
 }
 
+/// The CFL factors a run accepts: at most the Courant limit, and not so small that a cycle takes millions of steps.
+pub const CFL_RANGE: (f64, f64) = (0.01, 1.0);
+
+impl RunControl {
+    /// Every option in its range, checked before any work; `cfl` is the one in force (given, or openBF's).
+    fn check(&self, cfl: f64) -> Result<()> {
+        if !(cfl >= CFL_RANGE.0 && cfl <= CFL_RANGE.1) {
+            bail!(
+                "the CFL factor must lie in [{}, {}], got {cfl} (--cfl, or the YAML's Ccfl)",
+                CFL_RANGE.0,
+                CFL_RANGE.1
+            );
+        }
+        if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
+            bail!("--tolerance must lie in (0, 1) (a fraction of pulse pressure), got {}", self.tolerance);
+        }
+        if !(1..=10_000).contains(&self.max_cycles) {
+            bail!("--max-cycles must lie in 1..=10000, got {}", self.max_cycles);
+        }
+        if let Some(dx) = self.dx_cm.filter(|dx| !(*dx >= 0.001 && *dx <= 100.0)) {
+            bail!("--dx-cm must lie in [0.001, 100] cm, got {dx}");
+        }
+        Ok(())
+    }
+}
+
 struct CaseSpec {
     key: &'static str,
     folder: &'static str,
@@ -384,6 +410,7 @@ pub fn run(cmd: BenchmarkCommand) -> Result<ExitCode> {
 
 fn run_file(args: RunArgs) -> Result<ExitCode> {
     let (imported, net) = load_openbf(&args.file, args.inlet.as_deref())?;
+    args.run.check(args.run.cfl.unwrap_or(imported.solver.cfl))?;
     let net = with_grid(net, args.run.dx_cm)?;
     let options = options_for(&net, args.run.cfl.unwrap_or(imported.solver.cfl), &args.run);
     let probes: Vec<Probe> = (0..net.segments().len())
@@ -439,6 +466,7 @@ fn boileau(args: BoileauArgs) -> Result<ExitCode> {
     for spec in CASES.iter().filter(|c| args.case == Case::All || c.key == format!("{:?}", args.case).to_lowercase()) {
         let folder = args.data.join(spec.folder);
         let (imported, net) = load_openbf(&folder.join(spec.yaml), None)?;
+        args.run.check(args.run.cfl.unwrap_or(imported.solver.cfl))?;
         if out.is_some() {
             inputs.push(InputRecord::file("openBF configuration", &folder.join(spec.yaml))?);
         }
@@ -572,7 +600,7 @@ fn boileau(args: BoileauArgs) -> Result<ExitCode> {
     }
     if let Some(mut set) = out {
         set.write("errors.json", json_text.as_bytes())?;
-        set.commit(&command_line(), &inputs)?;
+        set.commit("benchmark boileau", &command_line(), &inputs)?;
     }
     if not_periodic > 0 {
         eprintln!(

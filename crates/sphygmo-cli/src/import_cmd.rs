@@ -51,7 +51,13 @@ pub fn run(cmd: ImportCommand) -> Result<ExitCode> {
     match cmd {
         ImportCommand::Openbf(args) => {
             if let Some(path) = &args.out {
-                check_file_target(path, "--out")?;
+                // A description is TOML: the extension keeps the output off the YAML and inlet files it is made from.
+                if path.extension().is_none_or(|e| !e.eq_ignore_ascii_case("toml")) {
+                    anyhow::bail!("--out {} must name a .toml file (the description is TOML)", path.display());
+                }
+                let mut inputs = vec![args.file.as_path()];
+                inputs.extend(args.inlet.as_deref());
+                check_file_target(path, "--out", &inputs)?;
             }
             let (imported, _) = load_openbf(&args.file, args.inlet.as_deref())?;
             let s = &imported.solver;

@@ -134,6 +134,31 @@ pub fn load_library(dir: &Path) -> Result<Library> {
     Ok(library)
 }
 
+/// A new library goes into an empty folder (or one that does not exist): a folder holding other files (a
+/// `simulate` output, say) is refused rather than mixed with a library.
+fn refuse_foreign_folder(dir: &Path, header_path: &Path) -> Result<()> {
+    if header_path.exists() || !dir.exists() {
+        return Ok(());
+    }
+    if !dir.is_dir() {
+        bail!("--out {} is a file, not a folder", dir.display());
+    }
+    let foreign: Vec<String> = std::fs::read_dir(dir)
+        .with_context(|| format!("cannot read {}", dir.display()))?
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| !matches!(n.as_str(), "runs" | ".lock" | crate::output::MANIFEST) && !n.starts_with(".sphygmo"))
+        .collect();
+    if !foreign.is_empty() {
+        bail!(
+            "--out {} holds other files ({}) and no library.json: a library needs a folder of its own",
+            dir.display(),
+            foreign.iter().take(5).cloned().collect::<Vec<_>>().join(", ")
+        );
+    }
+    Ok(())
+}
+
 /// The library's network (the embedded standard case unless --network), checked against the header: by name and
 /// content hash, or by name only, with a warning, for a version-1 library.
 pub fn library_network(arg: &NetworkArg, library: &Library) -> Result<Network> {
@@ -199,8 +224,9 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
     let features = FeatureOptions::default();
     let header = LibraryHeader::new(&net, physics, &space, args.screened.grid, criteria, &features, points);
 
-    ensure_dir(&args.out.join("runs"))?;
     let header_path = args.out.join("library.json");
+    refuse_foreign_folder(&args.out, &header_path)?;
+    ensure_dir(&args.out.join("runs"))?;
     // A header that exists is never overwritten: resumed if it matches, else the build stops (read_library names a
     // corrupt one).
     if header_path.exists() {
@@ -301,6 +327,7 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
     let header_bytes = std::fs::read(&header_path).with_context(|| format!("cannot read {}", header_path.display()))?;
     update_manifest(
         &args.out,
+        "library build",
         &command_line(),
         &[InputRecord::network(args.network.network.as_deref())?],
         &[("library.json".to_string(), header_bytes.len(), sha256_hex(&header_bytes))],

@@ -42,7 +42,7 @@ pub struct LumpedArgs {
     /// Seconds to run on after the steady state (whole beats); default 60 s with --baroreflex or --step-svr.
     #[arg(long, value_name = "S")]
     pub duration: Option<f64>,
-    /// Largest integration step (ms).
+    /// Largest integration step (ms, 0.01–2).
     #[arg(long, default_value_t = 0.5, value_name = "MS")]
     pub step_ms: f64,
     /// Write steady_beat.csv (time s; pressures mmHg, LV volume ml, valve flow ml/s) and, after a transient,
@@ -163,22 +163,33 @@ fn transient_csv(beats: &[BeatSummary]) -> String {
     out
 }
 
+/// Longest transient (s): an hour of beats is far beyond the reflex's slowest time constant (30 s), and keeps the
+/// beat-by-beat record (a few hundred bytes a beat) small.
+const MAX_DURATION_S: f64 = 3600.0;
+
 pub fn run(args: LumpedArgs) -> Result<ExitCode> {
     if args.plot && args.out.is_none() {
         bail!("--plot needs --out DIR to write the plots into");
     }
-    if !(args.step_ms > 0.0 && args.step_ms <= 10.0) {
-        bail!("--step-ms must lie in (0, 10] ms, got {}", args.step_ms);
+    // Below 0.01 ms a 60 s transient would take millions of steps for no accuracy gained (the RK4 loop is
+    // converged to round-off at 0.5 ms); above 2 ms the stiff right heart and its valves make it diverge.
+    if !(args.step_ms >= 0.01 && args.step_ms <= 2.0) {
+        bail!("--step-ms must lie in [0.01, 2] ms, got {}", args.step_ms);
     }
     let steps: Vec<SvrStep> = args.step_svr.iter().map(|s| parse_step(s)).collect::<Result<_>>()?;
     let duration = match args.duration {
-        Some(d) if !(d.is_finite() && d > 0.0) => bail!("--duration must be a positive number of seconds, got {d}"),
+        Some(d) if !(d.is_finite() && d > 0.0 && d <= MAX_DURATION_S) => {
+            bail!("--duration must lie in (0, {MAX_DURATION_S}] s (an hour of beats), got {d}")
+        }
         Some(d) => Some(d),
         None if args.baroreflex || !steps.is_empty() => Some(60.0),
         None => None,
     };
     if args.set_point.is_some() && !args.baroreflex {
         bail!("--set-point needs --baroreflex");
+    }
+    if let Some(p) = args.set_point.filter(|p| !(20.0..=200.0).contains(p)) {
+        bail!("--set-point must lie in [20, 200] mmHg, got {p}");
     }
     if let Some(d) = duration {
         if let Some(s) = steps.iter().find(|s| s.time_s >= d) {
@@ -252,6 +263,9 @@ pub fn run(args: LumpedArgs) -> Result<ExitCode> {
         transient = model
             .run_transient(d, opts.max_step_s, &steps, reflex.as_mut(), &mut print_row)
             .context("the lumped model stopped")?;
+        if let Some(what) = transient.iter().find_map(|b| b.implausibility()) {
+            bail!("the transient became physically implausible: {what}; nothing was written");
+        }
     }
 
     if let Some(mut set) = out.take() {
@@ -310,7 +324,8 @@ pub fn run(args: LumpedArgs) -> Result<ExitCode> {
             }
         }
         let dir = set.dir().to_path_buf();
-        let written = set.commit(&command_line(), &[InputRecord::network(args.network.network.as_deref())?])?;
+        let written =
+            set.commit("lumped", &command_line(), &[InputRecord::network(args.network.network.as_deref())?])?;
         let names: Vec<String> =
             written.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().into()).collect();
         println!("wrote into {}: {} and {}", dir.display(), names.join(", "), crate::output::MANIFEST);

@@ -19,6 +19,7 @@ mod verify_cmd;
 mod waveform_csv;
 
 use clap::{Parser, Subcommand};
+use std::io::Write as _;
 use std::process::ExitCode;
 
 /// Simulate the human arterial circulation (Ozawa 1996 model) and read its hemodynamic state from the pulse.
@@ -76,7 +77,33 @@ enum Command {
     Selftest(selftest_cmd::SelftestArgs),
 }
 
+/// Standard output that cannot be written (a closed pipe, a full disk) makes `print!` panic. That is not a bug to
+/// report with a backtrace but an ordinary condition: a closed pipe (`sphygmo … | head`) ends the program quietly,
+/// as other command-line tools do (exit 141, 128 + SIGPIPE); any other failure is reported as an error (exit 1).
+/// Every other panic keeps the default report.
+fn install_stdout_failure_hook() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.starts_with("failed printing to stdout") {
+            if message.contains("Broken pipe") {
+                std::process::exit(141);
+            }
+            let _ =
+                writeln!(std::io::stderr(), "error: cannot write to standard output: {message}; nothing more was done");
+            std::process::exit(1);
+        }
+        default(info);
+    }));
+}
+
 fn main() -> ExitCode {
+    install_stdout_failure_hook();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Network(cmd) => network_cmd::run(cmd),

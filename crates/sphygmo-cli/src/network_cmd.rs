@@ -203,7 +203,7 @@ fn show_table(net: &Network) -> String {
         "\n× = anatomical copies the segment stands for (mirrored pairs); leak = flow lost to side branches along it.\n\
          {} segments, {} junctions, {} terminals, {} nodes\n\
          cardiac output at the reference state: {:.2} ml/s = {:.2} L/min\n\
-         peripheral resistance (P0 − Pv)/Q: {:.3} PRU\n\
+         peripheral resistance (P0 − Pv)/Q: {}\n\
          arterial compliance: tree {:.3} + terminals {:.3} = {:.3} ml/mmHg\n",
         net.segments().len(),
         net.junctions().len(),
@@ -211,7 +211,15 @@ fn show_table(net: &Network) -> String {
         net.node_count(),
         net.total_flow_ml_s(),
         ml_s_to_l_min(net.total_flow_ml_s()),
-        cgs_to_pru(net.peripheral_resistance_cgs()),
+        {
+            let r = cgs_to_pru(net.peripheral_resistance_cgs());
+            // A network without a driving pressure (openBF's Pext = Pout) has no such resistance.
+            if r.is_finite() {
+                format!("{r:.3} PRU")
+            } else {
+                "not defined (the reference and venous pressures are equal)".to_string()
+            }
+        },
         cgs_to_ml_per_mmhg(net.tree_compliance_cgs()),
         cgs_to_ml_per_mmhg(net.terminal_compliance_cgs()),
         cgs_to_ml_per_mmhg(net.total_arterial_compliance_cgs()),

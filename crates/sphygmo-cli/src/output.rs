@@ -30,10 +30,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     commit(&temp, path)
 }
 
-/// Check, before any work, that `path` can take one output file: not a folder, its folder existing (or creatable).
-pub fn check_file_target(path: &Path, flag: &str) -> Result<()> {
+/// Check, before any work, that `path` can take one output file: not a folder, not one of `inputs`, its folder
+/// existing (or creatable).
+pub fn check_file_target(path: &Path, flag: &str, inputs: &[&Path]) -> Result<()> {
     if path.is_dir() {
         anyhow::bail!("{flag} {} is a folder: give a file name", path.display());
+    }
+    if let Some(input) = inputs.iter().find(|i| same_file(path, i)) {
+        anyhow::bail!("{flag} {} would replace the input {}: give another file name", path.display(), input.display());
     }
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         if parent.exists() && !parent.is_dir() {
@@ -49,28 +53,21 @@ pub fn ensure_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create output directory {}", dir.display()))
 }
 
-/// A site or probe name as a column-name prefix: whitespace and anything a CSV reader or a shell could
-/// misread (commas, quotes, semicolons, control characters, non-ASCII) become underscores, so a header is always
-/// one plain comma-separated line. Two names that map to the same prefix are caught by [`unique_prefixes`].
-pub fn column_prefix(name: &str) -> String {
-    let mapped: String = name
-        .trim()
-        .chars()
-        .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.') { c } else { '_' })
-        .collect();
-    if mapped.is_empty() {
-        "_".to_string()
-    } else {
-        mapped
-    }
-}
+pub use sphygmo::network::column_prefix;
 
-/// The column prefixes of `names`, refused if two of them coincide (e.g. "l carotid" and "l,carotid").
+/// The column prefixes of `names`, refused if two of them coincide (e.g. "l carotid" and "l,carotid") or one is
+/// a prefix the file uses for its own columns.
 pub fn unique_prefixes<'a>(names: impl IntoIterator<Item = &'a str>) -> Result<Vec<String>> {
     let mut seen: std::collections::HashMap<String, &str> = std::collections::HashMap::new();
     let mut out = Vec::new();
     for name in names {
         let prefix = column_prefix(name);
+        if sphygmo::network::RESERVED_COLUMN_PREFIXES.iter().any(|r| prefix.eq_ignore_ascii_case(r)) {
+            anyhow::bail!(
+                "the site or probe \"{name}\" would be written as columns `{prefix}_…`, which the waveform file uses \
+                 for its own (time_s, lv_pressure_mmhg, lv_volume_ml, aortic_valve_flow_ml_s): rename it"
+            );
+        }
         if let Some(other) = seen.insert(prefix.clone(), name) {
             anyhow::bail!(
                 "the sites or probes \"{other}\" and \"{name}\" would both be written as columns `{prefix}_…`: \
@@ -146,6 +143,7 @@ impl OutputSet {
         }
         let created = !dir.exists();
         ensure_dir(dir)?;
+        remove_dead_staging(dir);
         let staging = dir.join(format!(".sphygmo-staging-{}", std::process::id()));
         if staging.exists() {
             let _ = std::fs::remove_dir_all(&staging);
@@ -192,9 +190,13 @@ impl OutputSet {
         }
     }
 
-    /// Move every staged file into place, then record them (with `inputs` and the command line) in the folder's
-    /// manifest. Returns the final paths.
-    pub fn commit(mut self, command: &str, inputs: &[InputRecord]) -> Result<Vec<PathBuf>> {
+    /// Record the staged files in the folder's manifest, then move them into place. `set` names what kind of set
+    /// this is (`simulate`, `lumped`, one analysis of one input): files an earlier set of the same kind wrote and
+    /// this one does not (plots of an earlier `--plot` run, say) are stale, and are removed if they are still as
+    /// that set wrote them (their hash says so). No output may replace one of `inputs`. The manifest is written
+    /// before the renames, so a crash among them leaves files whose hashes disagree with it, never new files it
+    /// does not know. Returns the final paths.
+    pub fn commit(mut self, set: &str, command: &str, inputs: &[InputRecord]) -> Result<Vec<PathBuf>> {
         let mut hashes = Vec::new();
         for name in &self.files {
             let staged = self.staging.join(name);
@@ -203,6 +205,20 @@ impl OutputSet {
             })?;
             hashes.push((name.clone(), bytes.len(), sha256_hex(&bytes)));
         }
+        let targets: Vec<PathBuf> =
+            self.files.iter().map(|n| self.dir.join(n)).chain([self.dir.join(MANIFEST)]).collect();
+        for input in inputs {
+            let input_path = Path::new(&input.path);
+            if let Some(t) = targets.iter().find(|t| same_file(t, input_path)) {
+                anyhow::bail!(
+                    "the output {} would replace the input {} ({}): choose another output folder",
+                    t.display(),
+                    input.path,
+                    input.what
+                );
+            }
+        }
+        update_manifest(&self.dir, set, command, inputs, &hashes)?;
         let mut finals = Vec::new();
         for name in &self.files {
             let target = self.dir.join(name);
@@ -211,8 +227,37 @@ impl OutputSet {
             finals.push(target);
         }
         self.committed = true;
-        update_manifest(&self.dir, command, inputs, &hashes)?;
         Ok(finals)
+    }
+}
+
+/// Whether `a` (which may not exist yet) and `b` name the same file.
+fn same_file(a: &Path, b: &Path) -> bool {
+    let Ok(b) = b.canonicalize() else { return false };
+    if let Ok(a) = a.canonicalize() {
+        return a == b;
+    }
+    match (a.parent().map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p }), a.file_name()) {
+        (Some(parent), Some(name)) => parent.canonicalize().map(|p| p.join(name) == b).unwrap_or(false),
+        _ => false,
+    }
+}
+
+/// Remove the staging folders of runs that were killed (their process is gone), so that a killed run's partial
+/// set does not linger. Only where `/proc` tells which processes live.
+fn remove_dead_staging(dir: &Path) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let Some(pid) = name.strip_prefix(".sphygmo-staging-").and_then(|p| p.parse::<u32>().ok()) else {
+            continue;
+        };
+        if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
     }
 }
 
@@ -232,11 +277,14 @@ pub fn command_line() -> String {
     std::env::args().collect::<Vec<_>>().join(" ")
 }
 
-/// Record `files` (name, bytes, SHA-256) in `dir/manifest.json`: each file's entry says which command wrote it,
-/// when, and from which inputs. Entries of other files (written by other commands into the same folder) are
-/// kept; an unreadable manifest is replaced, since it describes nothing reliably.
+/// Record `files` (name, bytes, SHA-256) in `dir/manifest.json` as the set `set`: each file's entry says which
+/// command wrote it, when, and from which inputs. Entries of other sets (other commands writing into the same
+/// folder) are kept. Files of an earlier set of the same kind that this one does not rewrite are stale: removed
+/// with their entries if unchanged since (same hash), else only their entries are dropped (the manifest no longer
+/// vouches for them). An unreadable manifest is replaced, since it describes nothing reliably.
 pub fn update_manifest(
     dir: &Path,
+    set: &str,
     command: &str,
     inputs: &[InputRecord],
     files: &[(String, usize, String)],
@@ -249,10 +297,26 @@ pub fn update_manifest(
         .unwrap_or_else(|| serde_json::json!({ "format": "sphygmo-manifest/1", "files": {} }));
     let written_at = utc_timestamp(std::time::SystemTime::now());
     let entries = manifest["files"].as_object_mut().expect("checked above");
+    let stale: Vec<String> = entries
+        .iter()
+        .filter(|(name, e)| e.get("set").and_then(|s| s.as_str()) == Some(set) && !files.iter().any(|f| &f.0 == *name))
+        .map(|(name, _)| name.clone())
+        .collect();
+    for name in stale {
+        let recorded = entries.get(&name).and_then(|e| e.get("sha256")).and_then(|s| s.as_str()).map(str::to_string);
+        let file = dir.join(&name);
+        // Only plain names: a manifest edited to point outside the folder removes nothing.
+        let plain = Path::new(&name).file_name().is_some_and(|f| f == name.as_str());
+        if plain && std::fs::read(&file).ok().map(|b| sha256_hex(&b)) == recorded && recorded.is_some() {
+            let _ = std::fs::remove_file(&file);
+        }
+        entries.remove(&name);
+    }
     for (name, bytes, sha) in files {
         entries.insert(
             name.clone(),
             serde_json::json!({
+                "set": set,
                 "written_by": format!("sphygmo {}", env!("CARGO_PKG_VERSION")),
                 "command": command,
                 "written_at": written_at,
@@ -343,7 +407,7 @@ mod tests {
         let mut set = OutputSet::prepare(&dir).unwrap();
         set.write("a.csv", b"new").unwrap();
         set.write("b.csv", b"newer").unwrap();
-        set.commit("test", &[]).unwrap();
+        set.commit("test", "test", &[]).unwrap();
         assert_eq!(std::fs::read_to_string(dir.join("a.csv")).unwrap(), "new");
         let manifest: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join(MANIFEST)).unwrap()).unwrap();

@@ -51,9 +51,9 @@ pub struct SimulateArgs {
     /// venous volume follow beat by beat.
     #[arg(long)]
     pub baroreflex: bool,
-    /// The baroreflex set point (mmHg).
-    #[arg(long, default_value_t = 100.0, value_name = "MMHG")]
-    pub set_point: f64,
+    /// The baroreflex set point (mmHg, 20–200; default 100). Needs --baroreflex.
+    #[arg(long, value_name = "MMHG")]
+    pub set_point: Option<f64>,
     /// Record an extra point, SEGMENT_ID:FRACTION (0 = proximal end, 1 = distal end); repeatable.
     #[arg(long = "probe", value_name = "SEGMENT:FRACTION")]
     pub probes: Vec<String>,
@@ -229,16 +229,17 @@ pub fn reduced_parameters_from(net: &Network, sets: &[String], reduced: bool) ->
 
 pub fn list_params(net: &Network) -> String {
     let nominal = Parameters::nominal(net.description());
-    let mut out = format!("{:<16} {:<8} {:>10} {:>10} {:>10}  meaning\n", "name", "unit", "nominal", "min", "max");
+    // The limits are printed exactly as `--set` checks them (shortest round-trip form): a printed bound is accepted.
+    let mut out = format!("{:<16} {:<8} {:>10} {:>20} {:>20}  meaning\n", "name", "unit", "nominal", "min", "max");
     for p in PARAMETERS {
         let _ = writeln!(
             out,
-            "{:<16} {:<8} {:>10.4} {:>10.4} {:>10.4}  {}",
+            "{:<16} {:<8} {:>10.4} {:>20} {:>20}  {}",
             p.name,
             p.unit,
             nominal.get(p.name).unwrap(),
-            p.min,
-            p.max,
+            p.min.to_string(),
+            p.max.to_string(),
             p.meaning
         );
     }
@@ -254,14 +255,24 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode> {
     if args.plot && args.out.is_none() {
         bail!("--plot needs --out DIR to write the plots into");
     }
-    if !(args.cfl > 0.0 && args.cfl <= 1.0) {
-        bail!("--cfl must lie in (0, 1], got {}", args.cfl);
+    let (lo, hi) = crate::benchmark_cmd::CFL_RANGE;
+    if !(args.cfl >= lo && args.cfl <= hi) {
+        bail!("--cfl must lie in [{lo}, {hi}], got {}", args.cfl);
     }
     if args.beats == 0 {
         bail!("--beats must be at least 1");
     }
     if !(args.tolerance > 0.0 && args.tolerance < 1.0) {
         bail!("--tolerance must lie in (0, 1) (a fraction of pulse pressure), got {}", args.tolerance);
+    }
+    if args.set_point.is_some() && !args.baroreflex {
+        bail!("--set-point needs --baroreflex");
+    }
+    if net.description().inlet.is_some() && (args.baroreflex || args.reduced) {
+        bail!(
+            "{} needs a network driven by a [heart]: this one is driven by a prescribed inflow ([inlet])",
+            if args.baroreflex { "--baroreflex" } else { "--reduced" }
+        );
     }
     let (params, edv) = reduced_parameters_from(&net, &args.set, args.reduced)?;
     let probes = site_probes(&net, &args.probes)?;
@@ -287,13 +298,14 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode> {
         options.circulation = sphygmo::solver::Circulation::Reduced { edv_ml: edv };
     }
     if args.baroreflex {
-        if !(20.0..=200.0).contains(&args.set_point) {
-            bail!("--set-point must lie in [20, 200] mmHg, got {}", args.set_point);
+        let set_point = args.set_point.unwrap_or(100.0);
+        if !(20.0..=200.0).contains(&set_point) {
+            bail!("--set-point must lie in [20, 200] mmHg, got {set_point}");
         }
         let sensor = probes.iter().find(|p| p.name == "carotid").or(probes.first()).cloned().context(
             "--baroreflex needs a site to sense pressure at: the network names none (add a [[site]] named \"carotid\")",
         )?;
-        options.baroreflex = Some((sphygmo::solver::baroreflex::BaroreflexParams::davis(args.set_point), sensor));
+        options.baroreflex = Some((sphygmo::solver::baroreflex::BaroreflexParams::davis(set_point), sensor));
     }
     let model = Model::new(&net, &params, options);
     let mut sim = Simulation::new(model);
@@ -345,7 +357,7 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode> {
     if let Some(set) = out {
         let dir = set.dir().to_path_buf();
         let inputs = [InputRecord::network(args.network.network.as_deref())?];
-        let written = set.commit(&command_line(), &inputs)?;
+        let written = set.commit("simulate", &command_line(), &inputs)?;
         let names: Vec<String> =
             written.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().into()).collect();
         println!("wrote into {}: {} and {}", dir.display(), names.join(", "), crate::output::MANIFEST);
@@ -455,13 +467,17 @@ fn human_summary(net: &Network, r: &RunResult, h: &Hemodynamics, wall: f64) -> S
     let _ = writeln!(s, "{}", net.description().name);
     let _ = writeln!(
         s,
-        "{} after {} beats ({} steps, {} nodes, {:.2} s wall); last beat-to-beat change {:.3} % of pulse pressure",
+        "{} after {} beats ({} steps, {} nodes, {:.2} s wall); last beat-to-beat change {}",
         if r.converged { "steady state" } else { "NOT CONVERGED" },
         r.beats,
         r.steps,
         r.nodes,
         wall,
-        100.0 * r.last_change
+        if r.last_change.is_finite() {
+            format!("{:.3} % of pulse pressure", 100.0 * r.last_change)
+        } else {
+            "not known (one beat run: nothing to compare it with)".to_string()
+        }
     );
     if net.description().heart.is_some() {
         let _ = writeln!(
@@ -574,4 +590,25 @@ fn waveforms_csv(r: &RunResult, period: f64) -> String {
         );
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_printed_limit_is_accepted_by_set() {
+        let net = sphygmo::network::standard_case();
+        let list = list_params(&net);
+        let mut checked = 0;
+        for line in list.lines().skip(1) {
+            let cols: Vec<&str> = line.split_whitespace().collect();
+            for v in [cols[3], cols[4]] {
+                let set = format!("{}={v}", cols[0]);
+                assert!(parameters_from(&net, std::slice::from_ref(&set)).is_ok(), "{set} is printed but refused");
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 2 * PARAMETERS.len());
+    }
 }

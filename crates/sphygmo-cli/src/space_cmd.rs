@@ -196,7 +196,7 @@ pub fn run(args: SpaceArgs) -> Result<ExitCode> {
         bail!("--plot needs --out FILE: the plots are written beside the CSV");
     }
     if let Some(path) = &args.out {
-        check_file_target(path, "--out")?;
+        check_file_target(path, "--out", &args.network.network.iter().map(|p| p.as_path()).collect::<Vec<_>>())?;
     }
     let net = args.network.load()?;
     let base = parameters_from(&net, &args.set)?;

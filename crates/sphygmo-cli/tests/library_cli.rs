@@ -301,3 +301,13 @@ fn a_version_1_library_is_shown_but_not_resumed() {
     assert_eq!(fs::read(lib.join("library.json")).unwrap(), old);
     assert_eq!(fs::read_dir(lib.join("runs")).unwrap().count(), 1);
 }
+
+#[test]
+fn a_new_library_is_not_mixed_into_a_folder_of_other_outputs() {
+    let dir = temp_dir("library-foreign");
+    fs::write(dir.join("waveforms.csv"), "time_s\n").unwrap();
+    let err = failed_with(&build(&dir, 1, &[]), 1);
+    assert!(err.contains("holds other files (waveforms.csv) and no library.json"), "{err}");
+    assert!(!dir.join("library.json").exists() && !dir.join("runs").exists(), "something was written");
+    fs::remove_dir_all(dir).ok();
+}

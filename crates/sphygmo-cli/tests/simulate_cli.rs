@@ -284,3 +284,62 @@ fn a_network_driven_by_a_prescribed_inflow_reports_no_ventricle() {
     assert!(json["cardiac_output_l_min"].as_f64().unwrap() > 0.0);
     std::fs::remove_dir_all(dir).ok();
 }
+
+#[test]
+fn a_rerun_into_the_same_folder_leaves_no_stale_outputs_and_no_dead_staging() {
+    let y = fixture("y-bifurcation.toml");
+    let dir = temp_dir("stale");
+    let d = dir.to_str().unwrap();
+    let out = sphygmo(&["simulate", "--network", y.to_str().unwrap(), "--out", d, "--plot"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(dir.join("sites.png").exists());
+    // A killed run's staging folder (its process long gone), and a file of the user's.
+    std::fs::create_dir_all(dir.join(".sphygmo-staging-4000000000")).unwrap();
+    std::fs::write(dir.join(".sphygmo-staging-4000000000").join("sites.png"), "partial").unwrap();
+    std::fs::write(dir.join("notes.txt"), "mine").unwrap();
+    let out = sphygmo(&["simulate", "--network", y.to_str().unwrap(), "--set", "hr=90", "--out", d]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(!dir.join("sites.png").exists(), "the 72 bpm plots beside the 90 bpm results");
+    assert!(!dir.join(".sphygmo-staging-4000000000").exists(), "a dead run's staging folder was kept");
+    assert_eq!(std::fs::read_to_string(dir.join("notes.txt")).unwrap(), "mine");
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap();
+    let files = manifest["files"].as_object().unwrap();
+    let mut names: Vec<&String> = files.keys().collect();
+    names.sort();
+    assert_eq!(names, vec!["summary.json", "waveforms.csv"]);
+    assert!(files["summary.json"]["command"].as_str().unwrap().contains("hr=90"));
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn no_output_replaces_an_input() {
+    let dir = temp_dir("input-is-output");
+    let net = dir.join("waveforms.csv");
+    std::fs::copy(fixture("y-bifurcation.toml"), &net).unwrap();
+    let before = std::fs::read(&net).unwrap();
+    let out = sphygmo(&["simulate", "--network", net.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr(&out).contains("would replace the input"), "{}", stderr(&out));
+    assert_eq!(std::fs::read(&net).unwrap(), before);
+    let yaml = dir.join("single.yaml");
+    std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/openbf/single.yaml"), &yaml).unwrap();
+    let out = sphygmo(&["import", "openbf", yaml.to_str().unwrap(), "--out", yaml.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr(&out).contains("must name a .toml file"), "{}", stderr(&out));
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn a_site_cannot_take_the_ventricles_columns() {
+    let y = std::fs::read_to_string(fixture("y-bifurcation.toml")).unwrap();
+    let dir = temp_dir("reserved-site");
+    for name in ["lv", "aortic valve", "time"] {
+        let path = dir.join("net.toml");
+        std::fs::write(&path, y.replacen("name = \"root\"", &format!("name = \"{name}\""), 1)).unwrap();
+        let out = sphygmo(&["simulate", "--network", path.to_str().unwrap(), "--out", dir.join("o").to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(1), "{name}");
+        assert!(stderr(&out).contains("would be written as columns"), "{name}: {}", stderr(&out));
+    }
+    std::fs::remove_dir_all(dir).ok();
+}

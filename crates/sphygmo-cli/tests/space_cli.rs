@@ -133,7 +133,7 @@ fn lumped_refuses_bad_arguments_clearly() {
         (vec!["lumped", "--step-svr=-120%@2s"], "above -100 %"),
         (vec!["lumped", "--step-svr=-30%@20s", "--duration", "10"], "falls after the end of the 10 s run"),
         (vec!["lumped", "--reduced-edv", "10"], "zero-pressure volume 15 ml"),
-        (vec!["lumped", "--duration", "0"], "--duration must be a positive"),
+        (vec!["lumped", "--duration", "0"], "--duration must lie in (0, 3600] s"),
         (vec!["lumped", "--set-point", "90"], "--set-point needs --baroreflex"),
         (vec!["lumped", "--plot"], "--plot needs --out"),
     ] {
@@ -174,4 +174,14 @@ fn single_file_outputs_are_checked_before_the_work() {
     assert!(stderr(&out).contains("is a file, not a folder"), "{}", stderr(&out));
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep");
     std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn an_implausible_transient_or_an_endless_one_is_refused() {
+    let out = sphygmo(&["lumped", "--step-svr=1e6%@1s", "--duration", "20"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr(&out).contains("the transient became physically implausible"), "{}", stderr(&out));
+    let out = sphygmo(&["lumped", "--baroreflex", "--duration", "1e9"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr(&out).contains("--duration must lie in (0, 3600]"), "{}", stderr(&out));
 }

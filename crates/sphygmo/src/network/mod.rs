@@ -20,6 +20,26 @@ use std::fmt;
 /// The standard case's description as TOML text, embedded in the library.
 pub const STANDARD_CASE_TOML: &str = include_str!("standard_case.toml");
 
+/// Prefixes the waveform files use for their own columns (`time_s`, `lv_pressure_mmhg`, `aortic_valve_flow_ml_s`):
+/// no site may take them.
+pub const RESERVED_COLUMN_PREFIXES: [&str; 3] = ["time", "lv", "aortic_valve"];
+
+/// A site or probe name as the prefix of its waveform columns: whitespace and anything a CSV reader or a shell
+/// could misread (commas, quotes, semicolons, control characters, non-ASCII) become underscores, so a header is
+/// always one plain comma-separated line. Validation refuses two sites with one prefix.
+pub fn column_prefix(name: &str) -> String {
+    let mapped: String = name
+        .trim()
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.') { c } else { '_' })
+        .collect();
+    if mapped.is_empty() {
+        "_".to_string()
+    } else {
+        mapped
+    }
+}
+
 /// What can go wrong when reading or validating a network description.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]

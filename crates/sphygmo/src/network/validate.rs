@@ -334,10 +334,34 @@ pub(crate) fn validate(d: &NetworkDescription) -> Result<Topology, Vec<Problem>>
 
     // Sites.
     let mut site_names: HashMap<&str, usize> = HashMap::new();
+    let mut site_columns: HashMap<String, &str> = HashMap::new();
     for site in &d.sites {
         let loc = format!("site \"{}\"", site.name);
         if site_names.insert(site.name.as_str(), 0).is_some() {
             p.add(&loc, Some("name"), "duplicate site name");
+        } else {
+            // Each site becomes columns `{prefix}_pressure_mmhg`, … of the waveform files: two sites may not share a
+            // prefix, nor take one the files use for their own columns.
+            let prefix = super::column_prefix(&site.name);
+            if super::RESERVED_COLUMN_PREFIXES.iter().any(|r| prefix.eq_ignore_ascii_case(r)) {
+                p.add(
+                    &loc,
+                    Some("name"),
+                    format!(
+                        "would be written as columns `{prefix}_…`, which the waveform files use for their own \
+                         (time_s, lv_pressure_mmhg, lv_volume_ml, aortic_valve_flow_ml_s): rename it"
+                    ),
+                );
+            } else if let Some(other) = site_columns.insert(prefix.clone(), site.name.as_str()) {
+                p.add(
+                    &loc,
+                    Some("name"),
+                    format!(
+                        "would be written as the same columns `{prefix}_…` as site \"{other}\" (column names keep \
+                         letters, digits, `_`, `-` and `.`)"
+                    ),
+                );
+            }
         }
         if !index_of.contains_key(&site.segment) {
             p.add(&loc, Some("segment"), format!("unknown segment id {}", site.segment));
@@ -423,6 +447,18 @@ fn check_scalars(d: &NetworkDescription, p: &mut Problems) {
                 d.reference.pressure_mmhg, d.reference.venous_pressure_mmhg
             ),
         );
+    } else if d.heart.is_some() && d.reference.pressure_mmhg - d.reference.venous_pressure_mmhg < 1.0 {
+        // A heart drives the flow around a loop: the peripheral resistance (P0 − Pv)/Q, which the lumped model,
+        // the space's SVR axis and the baroreflex use, needs a driving pressure.
+        p.add(
+            "reference",
+            Some("venous_pressure_mmhg"),
+            format!(
+                "must lie at least 1 mmHg below the reference pressure {} mmHg in a network driven by a [heart] (the \
+                 peripheral resistance (P0 − Pv)/Q needs a driving pressure), got {}",
+                d.reference.pressure_mmhg, d.reference.venous_pressure_mmhg
+            ),
+        );
     }
     p.limit("blood", "density_g_cm3", d.blood.density_g_cm3, &limits::DENSITY);
     p.limit("blood", "viscosity_poise", d.blood.viscosity_poise, &limits::VISCOSITY);
@@ -496,8 +532,24 @@ fn check_scalars(d: &NetworkDescription, p: &mut Problems) {
             let why = limits::INLET_FLOW.violation(*q).unwrap_or_default();
             p.add("inlet", Some("flow_ml_s"), format!("sample {} {why}", k + 1));
         }
-        if let Err(e) = crate::solver::PeriodicWaveform::new(i.period_s, i.time_s.clone(), i.flow_ml_s.clone()) {
-            p.add("inlet", None, e.to_string());
+        match crate::solver::PeriodicWaveform::new(i.period_s, i.time_s.clone(), i.flow_ml_s.clone()) {
+            Err(e) => p.add("inlet", None, e.to_string()),
+            Ok(w) => {
+                // The time average over a period (the waveform is piecewise linear: 2000 points resolve it far
+                // below any sample spacing a field recording has). A root inflow that carries no blood into the
+                // tree on average is no circulation: the arteries would drain below the venous pressure.
+                let n = 2000;
+                let mean = (0..n).map(|k| w.at((k as f64 + 0.5) * i.period_s / n as f64)).sum::<f64>() / n as f64;
+                if !(mean > 0.0) {
+                    p.add(
+                        "inlet",
+                        Some("flow_ml_s"),
+                        format!(
+                            "its mean over the period is {mean:.4} ml/s: a root inflow must carry blood into the tree"
+                        ),
+                    );
+                }
+            }
         }
         if i.time_s.len() != i.flow_ml_s.len() {
             p.add(

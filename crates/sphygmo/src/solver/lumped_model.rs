@@ -157,6 +157,47 @@ pub struct BeatSummary {
     pub venous_unstressed_change_ml: f64,
 }
 
+impl BeatSummary {
+    /// What, if anything, makes this beat physically impossible (see [`super::plausibility`]): a non-finite
+    /// value, a mean or peak pressure outside −50…400 mmHg, a ventricle ejecting less than 1 ml. `None` if
+    /// plausible. For the beats of a transient, which no steady-state check covers.
+    pub fn implausibility(&self) -> Option<String> {
+        use super::plausibility::{MIN_STROKE_VOLUME_ML, PRESSURE_CEILING_MMHG, PRESSURE_FLOOR_MMHG};
+        let values = [
+            ("heart rate", self.heart_rate_bpm, "bpm"),
+            ("mean root pressure", self.map_mmhg, "mmHg"),
+            ("systolic pressure", self.systolic_mmhg, "mmHg"),
+            ("diastolic pressure", self.diastolic_mmhg, "mmHg"),
+            ("stroke volume", self.stroke_volume_ml, "ml"),
+            ("end-diastolic volume", self.edv_ml, "ml"),
+            ("end-systolic volume", self.esv_ml, "ml"),
+            ("mean venous pressure", self.mean_venous_pressure_mmhg, "mmHg"),
+        ];
+        let at = self.start_s;
+        if let Some((name, v, unit)) = values.iter().find(|(_, v, _)| !v.is_finite()) {
+            return Some(format!("the {name} of the beat at {at:.2} s is {v} {unit}"));
+        }
+        for (name, v) in [("systolic", self.systolic_mmhg), ("diastolic", self.diastolic_mmhg)] {
+            if !(PRESSURE_FLOOR_MMHG..=PRESSURE_CEILING_MMHG).contains(&v) {
+                return Some(format!(
+                    "the {name} root pressure of the beat at {at:.2} s is {v:.1} mmHg, outside \
+                     {PRESSURE_FLOOR_MMHG}…{PRESSURE_CEILING_MMHG} mmHg"
+                ));
+            }
+        }
+        if !(self.stroke_volume_ml >= MIN_STROKE_VOLUME_ML) {
+            return Some(format!(
+                "the left ventricle ejected {:.2} ml in the beat at {at:.2} s (at least {MIN_STROKE_VOLUME_ML} ml)",
+                self.stroke_volume_ml
+            ));
+        }
+        if self.esv_ml < 0.0 {
+            return Some(format!("the ventricular volume went to {:.2} ml in the beat at {at:.2} s", self.esv_ml));
+        }
+        None
+    }
+}
+
 /// The outcome of [`LumpedModel::run_to_steady_state`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct LumpedResult {

@@ -2,13 +2,17 @@
 //! would produce. A run that fails these checks is reported as an error naming the quantity, its value and the
 //! time in the beat, never summarized as if it were a circulation.
 //!
-//! The checks: every sample finite; pressures (arterial, ventricular, venous) above the divergence check's floor of
-//! −50 mmHg; ventricular volume not negative; a ventricle that ejects during the recorded beat; total blood volume
+//! The checks: every sample finite; pressures (arterial, ventricular, venous) within the divergence check's window
+//! of −50…400 mmHg; ventricular volume not negative; a ventricle that ejects during the recorded beat; total blood volume
 //! conserved to within 0.5 ml + 1e-4 of the volume (the schemes conserve it to round-off, under 1e-4 ml per run).
 
 /// Lowest gauge pressure (mmHg) a recorded waveform may reach: the divergence check's floor. Below it a vessel or
 /// chamber would be sucking against a near-vacuum, which no part of the model represents.
 pub const PRESSURE_FLOOR_MMHG: f64 = -50.0;
+
+/// Highest pressure (mmHg) a recorded waveform may reach: the divergence check's ceiling, above anything a
+/// ventricle can generate (peak systolic pressures in severe hypertension or aortic stenosis stay below 350).
+pub const PRESSURE_CEILING_MMHG: f64 = 400.0;
 
 /// Largest blood-volume drift accepted over a run (ml): 0.5 ml plus 1e-4 of the blood volume. A drift above it is
 /// a model that creates or destroys blood, never a numerical effect.
@@ -21,7 +25,7 @@ pub(crate) fn finite(v: f64) -> bool {
 }
 
 pub(crate) fn pressure_floor(v: f64) -> bool {
-    v.is_finite() && v >= PRESSURE_FLOOR_MMHG
+    v.is_finite() && (PRESSURE_FLOOR_MMHG..=PRESSURE_CEILING_MMHG).contains(&v)
 }
 
 pub(crate) fn volume(v: f64) -> bool {
