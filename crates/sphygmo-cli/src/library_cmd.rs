@@ -266,6 +266,7 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
         ProgressStyle::with_template("{spinner} {pos}/{len} runs {wide_msg} [{elapsed} / eta {eta}]")
             .expect("valid template"),
     );
+    let identity = header.identity();
     let next = AtomicUsize::new(0);
     let finished: Mutex<Vec<LibraryRun>> = Mutex::new(Vec::new());
     let error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
@@ -278,7 +279,8 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
                 }
                 let i = next.fetch_add(1, Ordering::SeqCst);
                 let Some(&p) = todo.get(i) else { break };
-                let run = run_point(&net, &base, &physics, &features, p);
+                let run =
+                    LibraryRun { library: Some(identity.clone()), ..run_point(&net, &base, &physics, &features, p) };
                 let written = serde_json::to_string(&run)
                     .map_err(anyhow::Error::from)
                     .and_then(|text| write_atomic(&run_path(&args.out, p.index), (text + "\n").as_bytes()));

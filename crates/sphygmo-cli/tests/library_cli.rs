@@ -292,6 +292,12 @@ fn a_version_1_library_is_shown_but_not_resumed() {
     v.as_object_mut().unwrap().remove("network_hash");
     let old = serde_json::to_vec_pretty(&v).unwrap();
     fs::write(lib.join("library.json"), &old).unwrap();
+    // A version-1 library's runs did not record their library's identity either.
+    for path in run_files(&lib) {
+        let mut run: serde_json::Value = serde_json::from_slice(&fs::read(&path).unwrap()).unwrap();
+        assert!(run.as_object_mut().unwrap().remove("library").is_some(), "a new run records its library");
+        fs::write(&path, serde_json::to_vec(&run).unwrap()).unwrap();
+    }
     let o = sphygmo(&["library", "show", lib.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("1 run, 1 converged") && stdout(&o).contains("not recorded (format version 1"));

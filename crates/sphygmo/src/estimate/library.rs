@@ -325,12 +325,34 @@ impl LibraryHeader {
 
     /// Read the run file of grid point `index`: its bytes must be a whole [`LibraryRun`] of that point, with the
     /// point's parameters exactly as the header has them (so that a run of another library or point is caught).
+    /// What makes runs of this library comparable: the network's content, the physics, the sites and the feature
+    /// options (FNV-1a 64 of them as JSON). Every run file records it; a run with another is another library's.
+    pub fn identity(&self) -> String {
+        let json = serde_json::json!({
+            "network": self.network,
+            "network_hash": self.network_hash,
+            "physics": self.physics,
+            "sites": self.sites,
+            "features": self.features,
+        });
+        format!("fnv1a64:{:016x}", fnv1a64(json.to_string().as_bytes()))
+    }
+
     pub fn read_run(&self, index: usize, bytes: &[u8]) -> Result<LibraryRun, RunProblem> {
         if bytes.iter().all(u8::is_ascii_whitespace) {
             return Err(RunProblem::Empty);
         }
         let run: LibraryRun =
             serde_json::from_slice(bytes).map_err(|e| RunProblem::Corrupt { reason: e.to_string() })?;
+        if let Some(theirs) = run.library.as_deref().filter(|id| *id != self.identity()) {
+            return Err(RunProblem::Corrupt {
+                reason: format!(
+                    "it was made for another library (identity {theirs}, this library's {}): another network, \
+                     physics, sites or features",
+                    self.identity()
+                ),
+            });
+        }
         match self.points.iter().find(|p| p.index == index) {
             Some(p) if run.index == index && run.point == p.point => Ok(run),
             expected => Err(RunProblem::Foreign {
@@ -433,6 +455,11 @@ pub struct LibraryRun {
     pub point: EstimationPoint,
     pub outcome: RunOutcome,
     pub wall_s: f64,
+    /// The [`LibraryHeader::identity`] of the library the run was made for, so that a run file copied from
+    /// another library with the same points (another network, other physics) is recognised; absent in runs
+    /// written before it was recorded, which are then checked by their point alone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub library: Option<String>,
 }
 
 impl LibraryRun {
@@ -552,7 +579,7 @@ pub fn run_point(
             }
         }
     };
-    LibraryRun { index, point, outcome, wall_s: started.elapsed().as_secs_f64() }
+    LibraryRun { index, point, outcome, wall_s: started.elapsed().as_secs_f64(), library: None }
 }
 
 /// A header and its runs, checked to belong together, and the run files set aside.
@@ -704,6 +731,7 @@ mod tests {
             point: pts[0].point,
             outcome: RunOutcome::Failed { reason: "x".into() },
             wall_s: 0.0,
+            library: None,
         };
         assert_eq!(Library::new(h.clone(), vec![run]).unwrap_err(), LibraryError::ForeignRun { index: 6 });
         let bad = LibraryHeader { version: 99, ..h };
@@ -804,9 +832,19 @@ mod tests {
             point: h.points[k].point,
             outcome: RunOutcome::Failed { reason: "x".into() },
             wall_s: 0.5,
+            library: Some(h.identity()),
         };
         let good = serde_json::to_vec(&run(5, 0)).unwrap();
         assert_eq!(h.read_run(5, &good), Ok(run(5, 0)));
+        // The same point made for another library (other physics): refused, naming both identities.
+        let other = LibraryHeader { physics: LibraryPhysics { cfl: 0.5, ..h.physics.clone() }, ..h.clone() };
+        assert_ne!(other.identity(), h.identity());
+        let theirs = serde_json::to_vec(&LibraryRun { library: Some(other.identity()), ..run(5, 0) }).unwrap();
+        let e = h.read_run(5, &theirs).unwrap_err().to_string();
+        assert!(e.contains("another library"), "{e}");
+        // A run written before the identity was recorded is checked by its point alone.
+        let old = serde_json::to_vec(&LibraryRun { library: None, ..run(5, 0) }).unwrap();
+        assert!(h.read_run(5, &old).is_ok());
         assert_eq!(h.read_run(5, b""), Err(RunProblem::Empty));
         assert_eq!(h.read_run(5, b" \n"), Err(RunProblem::Empty));
         let cut = h.read_run(5, &good[..good.len() / 2]).unwrap_err();

@@ -82,6 +82,7 @@ pub fn quadratic_library(runs: usize, seed: u64) -> Library {
                 }],
             },
             wall_s: 0.0,
+            library: None,
         })
         .collect();
     Library::new(header, runs).expect("a consistent library")
