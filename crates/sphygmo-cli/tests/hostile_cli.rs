@@ -125,3 +125,22 @@ fn sites_that_would_share_columns_are_refused_by_validation() {
     }
     std::fs::remove_dir_all(dir).ok();
 }
+
+#[test]
+fn an_inflow_that_stops_in_diastole_runs() {
+    // At rest at exactly zero gauge pressure (openBF's Pext = Pout = 0) the junction's Newton iteration once asked
+    // for a step below round-off and reported "no solution".
+    let dir = temp_dir("hostile-zero-diastole");
+    let toml = dir.join("bif.toml");
+    let yaml = repo("tests/openbf/bifurcation.yaml");
+    assert!(sphygmo(&["import", "openbf", yaml.to_str().unwrap(), "--out", toml.to_str().unwrap()]).status.success());
+    let text = std::fs::read_to_string(&toml).unwrap();
+    let line = text.lines().find(|l| l.starts_with("flow_ml_s")).unwrap().to_string();
+    let n = line.matches(',').count() + 1;
+    let mut flows = vec!["0.0".to_string(); n];
+    flows[1] = "20.0".into();
+    std::fs::write(&toml, text.replace(&line, &format!("flow_ml_s = [{}]", flows.join(", ")))).unwrap();
+    let out = sphygmo(&["simulate", "--network", toml.to_str().unwrap(), "--beats", "3", "--allow-unconverged"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    std::fs::remove_dir_all(dir).ok();
+}

@@ -138,7 +138,7 @@ fn newton(p0: f64, f: impl Fn(f64) -> f64) -> Option<f64> {
         }
         let step = -r / d;
         p += step;
-        if step.abs() <= 1e-10 * p.abs().max(1.0) {
+        if step.abs() <= 1e-10 * p.abs().max(super::junction::PRESSURE_TOLERANCE_FLOOR) {
             return Some(p);
         }
     }

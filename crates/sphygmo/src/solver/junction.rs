@@ -71,6 +71,10 @@ pub fn continuity_residual(j: &JunctionModel, ends: &[BranchEnd], old_a: &[f64],
     r
 }
 
+/// The pressure scale (dyn/cm², 1 mmHg) below which the boundary Newton iterations' relative step tolerance stops
+/// shrinking. Above it (every physiological state) the tolerance is relative to the pressure, as before.
+pub(crate) const PRESSURE_TOLERANCE_FLOOR: f64 = crate::units::DYN_CM2_PER_MMHG;
+
 /// Solve one junction. `law[k]`, `old_u[k]`, `old_a[k]`, `old_p[k]` are branch k's end node's tube law and time-n
 /// values; the characteristics are in `scratch.chars`. Writes the new end states into `out`. Returns the number of
 /// Newton iterations, or None if it did not converge.
@@ -89,7 +93,10 @@ pub fn solve(
     let m = j.branches.len();
     let JunctionScratch { chars, cells, p, res, jac } = scratch;
     p[..m].copy_from_slice(&old_p[..m]);
-    let p_scale = old_p.iter().take(m).fold(0.0f64, |s, x| s.max(x.abs())).max(1.0);
+    // The step tolerance is relative to the pressures, but never below 1e-11 mmHg: at rest at exactly zero gauge
+    // pressure (a prescribed inflow that stops, openBF's Pext = Pout = 0), a relative tolerance of 1e-11 dyn/cm²
+    // asks for more than round-off in the energy equations allows, and Newton would "fail" on a trivial state.
+    let p_scale = old_p.iter().take(m).fold(0.0f64, |s, x| s.max(x.abs())).max(PRESSURE_TOLERANCE_FLOOR);
     for iter in 0..MAX_ITER {
         // Branch states at the current iterate.
         let u0 = chars[0].velocity(p[0]);

@@ -65,7 +65,7 @@ pub fn solve(
         if !p.is_finite() {
             return None;
         }
-        if step.abs() <= 1e-11 * p.abs().max(1.0) {
+        if step.abs() <= 1e-11 * p.abs().max(super::junction::PRESSURE_TOLERANCE_FLOOR) {
             let a = law.area(p);
             let q = cell.face_flux(a, dt);
             let x = x0 + g * q;
