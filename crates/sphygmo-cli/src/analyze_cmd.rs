@@ -15,7 +15,7 @@ use sphygmo::analysis::beats::{detect_beats, BeatOptions, Beats};
 use sphygmo::analysis::features::{features_of_beats, FeatureOptions, Features};
 use sphygmo::analysis::impedance::input_impedance;
 use sphygmo::analysis::pwv::pulse_wave_velocity;
-use sphygmo::analysis::record::assess_beats;
+use sphygmo::analysis::record::{assess_beats, small_pulse_pressure};
 use sphygmo::analysis::separation::{separate, SeparationOptions};
 use sphygmo::units::pru_to_cgs;
 use std::fmt::Write as _;
@@ -25,12 +25,21 @@ use std::process::ExitCode;
 
 use crate::output::{command_line, refuse_existing, InputRecord, OutputSet};
 use crate::plot::{line_plot, Panel, Series};
-use crate::waveform_csv::Waveforms;
+use crate::waveform_csv::{Sampling, Waveforms};
 
 const PRESSURE_SUFFIX: &str = "_pressure_mmhg";
 const FLOW_SUFFIX: &str = "_flow_ml_s";
 /// Fewer rows than this cannot hold the filters' and beat detector's windows.
 const MIN_ROWS: usize = 16;
+/// The longest path accepted by `pwv --distance-cm` (cm): longer than any arterial path in a human body.
+const MAX_DISTANCE_CM: f64 = 500.0;
+/// The range of pulse wave velocities (m/s) outside which `pwv` warns: arterial PWV lies between about 4 m/s
+/// (young aorta) and 15–20 m/s (stiff aorta, peripheral arteries of the elderly; Reference Values for Arterial
+/// Stiffness' Collaboration, Eur Heart J 2010); 2–30 m/s leaves a margin either side (a documented choice).
+const PWV_RANGE_M_S: (f64, f64) = (2.0, 30.0);
+/// A flow harmonic (or the mean) smaller than this fraction of the flow's peak-to-peak (or, for a flow with
+/// no pulsation, of its largest magnitude) makes |Z| at that harmonic a ratio to noise.
+const NEGLIGIBLE_FLOW_FRACTION: f64 = 1e-3;
 
 #[derive(Subcommand)]
 pub enum AnalyzeCommand {
@@ -83,6 +92,8 @@ pub enum AnalyzeCommand {
     },
     /// Pulse features of each beat and their mean (thesis Figure 4.1): mean, systolic, diastolic and pulse pressure
     /// (mmHg, or the column's unit), max dP/dt (per s), time to peak, period and time to the dicrotic notch (s).
+    /// Beats are detected up to 200 bpm (a faster pulse is read at half its rate); the time column must be
+    /// sampled at 20 Hz or more (below 100 Hz the timing features are coarse: a warning).
     Features {
         /// Waveform CSV (time in s).
         file: PathBuf,
@@ -169,6 +180,7 @@ struct Pair {
     csv: Waveforms,
     pressure_col: String,
     flow_col: String,
+    sampling: Sampling,
     t0: f64,
     dt: f64,
     pressure: Vec<f64>,
@@ -245,7 +257,7 @@ impl Outputs {
         }
         set.write(&format!("{}.csv", self.name), csv_text.as_bytes())?;
         let inputs = [InputRecord::file("waveforms", &self.input)?];
-        set.commit(&command_line(), &inputs)
+        set.commit(&format!("analyze {}", self.name), &command_line(), &inputs)
     }
 }
 
@@ -264,10 +276,27 @@ fn warn_beats(file: &str, column: &str, pressure: &[f64], dt: f64, beats: &Beats
     }
 }
 
+/// Warn on standard error when the sampling is coarse for the timing features (below 100 Hz).
+fn warn_coarse(csv: &Waveforms, sampling: &Sampling) {
+    if let Some(note) = sampling.coarse_note() {
+        eprintln!("warning: {}: {note}", csv.path().display());
+    }
+}
+
+/// The flow harmonics (0 = the mean) too small against the flow's range for |Z| to mean anything (module
+/// constant [`NEGLIGIBLE_FLOW_FRACTION`]); the threshold used.
+fn negligible_flow_harmonics(flow: &[f64], harmonics: &[sphygmo::analysis::impedance::Harmonic]) -> (Vec<usize>, f64) {
+    let (lo, hi) = flow.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &q| (lo.min(q), hi.max(q)));
+    let scale = if hi - lo > 0.0 { hi - lo } else { lo.abs().max(hi.abs()) };
+    let threshold = NEGLIGIBLE_FLOW_FRACTION * scale;
+    let small = harmonics.iter().filter(|h| !(h.flow_amplitude.abs() > threshold)).map(|h| h.harmonic).collect();
+    (small, threshold)
+}
+
 fn read_pair(args: &PairArgs) -> Result<Pair> {
     let csv = Waveforms::read(&args.file)?;
     let (pressure_col, flow_col) = match &args.site {
-        Some(site) => (csv.resolve(site, PRESSURE_SUFFIX)?, csv.resolve(site, FLOW_SUFFIX)?),
+        Some(site) => (csv.resolve_site(site, PRESSURE_SUFFIX)?, csv.resolve_site(site, FLOW_SUFFIX)?),
         None => {
             let p = match &args.pressure {
                 Some(c) => csv.resolve(c, PRESSURE_SUFFIX)?,
@@ -287,10 +316,11 @@ fn read_pair(args: &PairArgs) -> Result<Pair> {
         }
     };
     let sampling = csv.sampling(&args.time, MIN_ROWS)?;
+    warn_coarse(&csv, &sampling);
     let pressure = csv.column(&pressure_col)?;
     csv.check_mmhg(&pressure_col, &pressure)?;
     let flow = csv.column(&flow_col)?;
-    Ok(Pair { csv, pressure_col, flow_col, t0: sampling.t0, dt: sampling.dt, pressure, flow })
+    Ok(Pair { csv, pressure_col, flow_col, sampling, t0: sampling.t0, dt: sampling.dt, pressure, flow })
 }
 
 fn default_column(csv: &Waveforms, suffix: &str, flag: &str) -> Result<String> {
@@ -314,13 +344,22 @@ fn impedance(args: &PairArgs, out: &OutArgs, harmonics: usize) -> Result<()> {
     let z = input_impedance(&pair.pressure[i0..i1], &pair.flow[i0..i1], pair.dt, beats.count(), harmonics)
         .with_context(|| format!("{file}: impedance from '{}' and '{}'", pair.pressure_col, pair.flow_col))?;
 
-    let (ta, tb) = (pair.t0 + i0 as f64 * pair.dt, pair.t0 + i1 as f64 * pair.dt);
+    // A declared periodic beat is analysed repeated: the result is that of its one beat, over the file's span.
+    let over = match pair.csv.periodic_beat_s() {
+        Some(period) => {
+            format!("1 declared periodic beat of {period} s ({:.3}-{:.3} s)", pair.sampling.t0, pair.sampling.end())
+        }
+        None => format!(
+            "{} beats ({:.3}-{:.3} s)",
+            beats.count(),
+            pair.t0 + i0 as f64 * pair.dt,
+            pair.t0 + i1 as f64 * pair.dt
+        ),
+    };
     let mut text = format!(
-        "# sphygmo analyze impedance: {file}, pressure '{}' (mmHg), flow '{}' (ml/s), {} beats from {ta:.3} s to \
-         {tb:.3} s, heart rate {:.1} bpm\n",
+        "# sphygmo analyze impedance: {file}, pressure '{}' (mmHg), flow '{}' (ml/s), {over}, heart rate {:.1} bpm\n",
         pair.pressure_col,
         pair.flow_col,
-        beats.count(),
         beats.heart_rate_bpm()
     );
     text.push_str(
@@ -342,13 +381,25 @@ fn impedance(args: &PairArgs, out: &OutArgs, harmonics: usize) -> Result<()> {
     let Some(z0) = z.harmonics.first() else {
         bail!("{file}: no harmonic of the heart rate below the Nyquist frequency");
     };
+    let (small, threshold) = negligible_flow_harmonics(&pair.flow[i0..i1], &z.harmonics);
+    if !small.is_empty() {
+        let names: Vec<String> =
+            small.iter().map(|&h| if h == 0 { "0 (the mean flow)".to_string() } else { h.to_string() }).collect();
+        eprintln!(
+            "warning: {file}: flow '{}': harmonic(s) {} have an amplitude below {threshold:.3e} ml/s ({} of the flow's \
+             peak-to-peak, or of its magnitude if it does not pulsate): |Z| there divides by almost nothing and is \
+             meaningless",
+            pair.flow_col,
+            names.join(", "),
+            NEGLIGIBLE_FLOW_FRACTION
+        );
+    }
     outln!(
         o,
-        "input impedance at {}: pressure '{}', flow '{}', {} beats ({ta:.3}-{tb:.3} s), heart rate {:.1} bpm",
+        "input impedance at {}: pressure '{}', flow '{}', {over}, heart rate {:.1} bpm",
         pair.site(),
         pair.pressure_col,
         pair.flow_col,
-        beats.count(),
         beats.heart_rate_bpm()
     );
     outln!(o, "Z(0) = mean P / mean Q = {:.4} PRU ({:.1} dyn·s/cm⁵)", z0.modulus, pru_to_cgs(z0.modulus));
@@ -366,8 +417,12 @@ fn impedance(args: &PairArgs, out: &OutArgs, harmonics: usize) -> Result<()> {
     let f: Vec<f64> = z.harmonics.iter().map(|h| h.frequency_hz).collect();
     let modulus: Vec<f64> = z.harmonics.iter().map(|h| h.modulus).collect();
     let phase: Vec<f64> = z.harmonics.iter().map(|h| h.phase_rad.to_degrees()).collect();
-    let title =
-        format!("Input impedance at {} ({} beats, {:.0} bpm)", pair.site(), beats.count(), beats.heart_rate_bpm());
+    let counted = if pair.csv.periodic_beat_s().is_some() {
+        "1 periodic beat".to_string()
+    } else {
+        format!("{} beats", beats.count())
+    };
+    let title = format!("Input impedance at {} ({counted}, {:.0} bpm)", pair.site(), beats.heart_rate_bpm());
     let files = outputs.write(&text, |stem| {
         line_plot(
             stem,
@@ -393,37 +448,48 @@ fn separation(args: &PairArgs, out: &OutArgs, z0: Option<f64>, upstroke_fraction
     let outputs = pair.outputs(out, "separation")?;
     warn_beats(&file, &pair.pressure_col, &pair.pressure, pair.dt, &s.beats);
 
+    let periodic = pair.csv.periodic_beat_s().is_some();
+    let beats_said = |n: usize| if periodic { "1 declared periodic beat".to_string() } else { format!("{n} beats") };
     let z0_line = if s.z0_per_beat.is_empty() {
         format!("Z0 = {:.5} PRU ({:.2} dyn·s/cm⁵), as given", s.z0, pru_to_cgs(s.z0))
     } else {
         let (lo, hi) =
             s.z0_per_beat.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), z| (lo.min(*z), hi.max(*z)));
         format!(
-            "Z0 = {:.5} PRU ({:.2} dyn·s/cm⁵), median over {} beats (range {lo:.5}-{hi:.5} PRU), from the first {:.0} % \
+            "Z0 = {:.5} PRU ({:.2} dyn·s/cm⁵), median over {} (range {lo:.5}-{hi:.5} PRU), from the first {:.0} % \
              of each upstroke",
             s.z0,
             pru_to_cgs(s.z0),
-            s.z0_per_beat.len(),
+            beats_said(s.z0_per_beat.len()),
             100.0 * upstroke_fraction
         )
     };
     let gamma_line = format!(
-        "reflection magnitude (backward / forward pulse amplitude) = {:.3}, mean over {} beats",
+        "reflection magnitude (backward / forward pulse amplitude) = {:.3}, mean over {}",
         s.reflection_magnitude,
-        s.reflection_per_beat.len()
+        beats_said(s.reflection_per_beat.len())
     );
     let mut text = format!(
         "# sphygmo analyze separate: {file}, pressure '{}' (mmHg), flow '{}' (ml/s)\n# {z0_line}\n# {gamma_line}\n\
          time_s,p_mmhg,p_forward_mmhg,p_backward_mmhg,q_ml_s,q_forward_ml_s,q_backward_ml_s\n",
         pair.pressure_col, pair.flow_col
     );
-    let time: Vec<f64> = (0..pair.pressure.len()).map(|i| pair.t0 + i as f64 * pair.dt).collect();
+    // A declared periodic beat is analysed repeated three times: its one period is written (the middle copy, the
+    // farthest from the repetition's ends), at the file's own times.
+    let rows = if periodic { pair.sampling.rows..2 * pair.sampling.rows } else { 0..pair.pressure.len() };
+    let first = rows.start;
+    let time: Vec<f64> = rows.clone().map(|i| pair.t0 + (i - first) as f64 * pair.dt).collect();
+    let pick = |x: &[f64]| x[rows.clone()].to_vec();
+    let (p, pf, pb, q, qf, qb) = (
+        pick(&pair.pressure),
+        pick(&s.p_forward),
+        pick(&s.p_backward),
+        pick(&pair.flow),
+        pick(&s.q_forward),
+        pick(&s.q_backward),
+    );
     for (i, t) in time.iter().enumerate() {
-        let _ = writeln!(
-            text,
-            "{t:.6},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5}",
-            pair.pressure[i], s.p_forward[i], s.p_backward[i], pair.flow[i], s.q_forward[i], s.q_backward[i]
-        );
+        let _ = writeln!(text, "{t:.6},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5}", p[i], pf[i], pb[i], q[i], qf[i], qb[i]);
     }
     outln!(o, "wave separation at {}: pressure '{}', flow '{}'", pair.site(), pair.pressure_col, pair.flow_col);
     outln!(o, "{z0_line}");
@@ -438,17 +504,17 @@ fn separation(args: &PairArgs, out: &OutArgs, z0: Option<f64>, upstroke_fraction
                 Panel::new(
                     "pressure (mmHg)",
                     vec![
-                        Series::line("P measured", time.clone(), pair.pressure.clone()),
-                        Series::line("P+ forward", time.clone(), s.p_forward.clone()),
-                        Series::line("P− backward", time.clone(), s.p_backward.clone()),
+                        Series::line("P measured", time.clone(), p.clone()),
+                        Series::line("P+ forward", time.clone(), pf.clone()),
+                        Series::line("P− backward", time.clone(), pb.clone()),
                     ],
                 ),
                 Panel::new(
                     "flow (ml/s)",
                     vec![
-                        Series::line("Q measured", time.clone(), pair.flow.clone()),
-                        Series::line("Q+ forward", time.clone(), s.q_forward.clone()),
-                        Series::line("Q− backward", time, s.q_backward.clone()),
+                        Series::line("Q measured", time.clone(), q.clone()),
+                        Series::line("Q+ forward", time.clone(), qf.clone()),
+                        Series::line("Q− backward", time, qb.clone()),
                     ],
                 ),
             ],
@@ -460,12 +526,31 @@ fn separation(args: &PairArgs, out: &OutArgs, z0: Option<f64>, upstroke_fraction
 
 fn pwv(path: &Path, from: &str, to: &str, distance_cm: f64, time: &str) -> Result<()> {
     let mut o = String::new();
-    if !(distance_cm.is_finite() && distance_cm > 0.0) {
-        bail!("--distance-cm must be a path length > 0 cm, not {distance_cm}");
+    if !(distance_cm.is_finite() && distance_cm > 0.0 && distance_cm <= MAX_DISTANCE_CM) {
+        bail!(
+            "--distance-cm must be a path length > 0 cm and at most {MAX_DISTANCE_CM} cm (an arterial path), not \
+             {distance_cm} (is it in cm?)"
+        );
     }
     let csv = Waveforms::read(path)?;
     let (a, b) = (csv.resolve(from, PRESSURE_SUFFIX)?, csv.resolve(to, PRESSURE_SUFFIX)?);
+    // Feet of different quantities (a pressure's and a flow's) are not the same wave's arrival.
+    let kind = |c: &str| {
+        [("_mmhg", "pressure"), ("_ml_s", "flow"), ("_cm_s", "velocity")]
+            .into_iter()
+            .find(|(u, _)| c.ends_with(u))
+            .map(|(_, k)| k)
+    };
+    if let (Some(ka), Some(kb)) = (kind(&a), kind(&b)) {
+        if ka != kb {
+            bail!(
+                "{}: '{a}' is a {ka} and '{b}' a {kb}: foot-to-foot PWV compares the same quantity at two sites",
+                path.display()
+            );
+        }
+    }
     let sampling = csv.sampling(time, MIN_ROWS)?;
+    warn_coarse(&csv, &sampling);
     let (p, d) = (csv.column(&a)?, csv.column(&b)?);
     let v = pulse_wave_velocity(&p, &d, sampling.dt, distance_cm, &BeatOptions::default())
         .with_context(|| format!("{}: pulse wave velocity from '{a}' to '{b}'", path.display()))?;
@@ -475,13 +560,23 @@ fn pwv(path: &Path, from: &str, to: &str, distance_cm: f64, time: &str) -> Resul
         v.velocity / 100.0,
         v.velocity
     );
-    outln!(
-        o,
-        "foot-to-foot delay: {:.2} ms (sd {:.2} ms) over {} beats",
-        1e3 * v.transit.mean_s,
-        1e3 * v.transit.sd_s,
-        v.transit.delays_s.len()
-    );
+    let over = if csv.periodic_beat_s().is_some() {
+        "1 declared periodic beat".to_string()
+    } else {
+        format!("{} beats", v.transit.delays_s.len())
+    };
+    outln!(o, "foot-to-foot delay: {:.2} ms (sd {:.2} ms) over {over}", 1e3 * v.transit.mean_s, 1e3 * v.transit.sd_s);
+    let m_s = v.velocity / 100.0;
+    if !(PWV_RANGE_M_S.0..=PWV_RANGE_M_S.1).contains(&m_s) {
+        eprintln!(
+            "warning: {}: a pulse wave velocity of {m_s:.3} m/s ({:.1} ms over {distance_cm} cm) is outside the \
+             physiological range {}–{} m/s: check the distance, the columns and their order",
+            path.display(),
+            1e3 * v.transit.mean_s,
+            PWV_RANGE_M_S.0,
+            PWV_RANGE_M_S.1
+        );
+    }
     emit(&o)
 }
 
@@ -493,6 +588,7 @@ fn features(path: &Path, column: Option<&str>, format: Format, time: &str) -> Re
         None => default_column(&csv, PRESSURE_SUFFIX, "--column")?,
     };
     let sampling = csv.sampling(time, MIN_ROWS)?;
+    warn_coarse(&csv, &sampling);
     let x = csv.column(&col)?;
     if col.ends_with("_mmhg") {
         csv.check_mmhg(&col, &x)?;
@@ -501,9 +597,18 @@ fn features(path: &Path, column: Option<&str>, format: Format, time: &str) -> Re
     let options = FeatureOptions::default();
     // As extract_features does, in two steps: the beats are checked for regularity too.
     let beats = detect_beats(&x, sampling.dt, &options.beats).with_context(|| format!("{file}: column '{col}'"))?;
-    let set =
+    let mut set =
         features_of_beats(&x, sampling.dt, &beats, &options).with_context(|| format!("{file}: column '{col}'"))?;
     warn_beats(&file, &col, &x, sampling.dt, &beats);
+    // A declared periodic beat is analysed repeated: its copies are one beat, listed once (the mean is theirs).
+    if csv.periodic_beat_s().is_some() {
+        set.beats.truncate(1);
+    }
+    if col.ends_with("_mmhg") {
+        if let Some(w) = small_pulse_pressure(set.mean.pulse_pressure) {
+            eprintln!("warning: {file}: column '{col}': {w}");
+        }
+    }
     // Onsets as times of the file (a declared periodic beat is analysed repeated: folded back into its period).
     let onset = |b: &sphygmo::analysis::features::BeatFeatures| csv.file_time(&sampling, b.onset_s);
     if let Some(b) = set.beats.iter().find(|b| !(sampling.t0..=sampling.end()).contains(&onset(b))) {

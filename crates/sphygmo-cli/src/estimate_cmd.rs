@@ -9,7 +9,8 @@
 //! (kPa, Pa, negative), and every error of the reading. Warned (standard error, and `warnings` in `--json`; with
 //! `--strict` exit 2 after the estimate is printed): an incomplete library, irregular or dissimilar beats, a
 //! measured feature outside the library's range, a parameter on a bound of the space, a misfit above the
-//! surrogates' own error (see `sphygmo::estimate::inversion::assess`).
+//! surrogates' own error, fewer features than free parameters (see `sphygmo::estimate::inversion::assess`), a
+//! sampling below 100 Hz, a pulse pressure below 5 mmHg.
 
 use crate::library_cmd::{library_network, load_library};
 use crate::network_cmd::NetworkArg;
@@ -18,7 +19,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use sphygmo::analysis::beats::detect_beats;
 use sphygmo::analysis::features::features_of_beats;
-use sphygmo::analysis::record::{assess_beats, BeatWarning};
+use sphygmo::analysis::record::{assess_beats, small_pulse_pressure, BeatWarning};
 use sphygmo::estimate::inversion::{
     assess, feature_values, invert, library_completeness, Feature, InversionOptions, Scaling, Surrogates,
     THESIS_FEATURES,
@@ -37,7 +38,8 @@ pub struct EstimateArgs {
     pub library: PathBuf,
     #[command(flatten)]
     pub network: NetworkArg,
-    /// The waveform CSV: a time column (s) and pressure columns (mmHg).
+    /// The waveform CSV: a time column (s, sampled at 20 Hz or more; below 100 Hz with a warning) and pressure
+    /// columns (mmHg). Beats are detected up to 200 bpm (a faster pulse is read at half its rate).
     #[arg(long, value_name = "FILE.csv")]
     pub waveform: PathBuf,
     /// The measurement site (one of the library's sites); the column read is `{site}_pressure_mmhg` unless
@@ -168,7 +170,7 @@ fn to_space(axis: Axis, v: f64) -> f64 {
     }
 }
 
-/// `--fix hr=72,cvp=5` to per-axis values in the space's units.
+/// `--fix hr=72,cvp=5` to per-axis values in the space's units; a parameter given twice is an error.
 fn parse_fixed(specs: &[String]) -> Result<[Option<f64>; 6]> {
     let mut fixed = [None; 6];
     for spec in specs.iter().flat_map(|s| s.split(',')).filter(|s| !s.trim().is_empty()) {
@@ -176,6 +178,9 @@ fn parse_fixed(specs: &[String]) -> Result<[Option<f64>; 6]> {
             spec.split_once('=').with_context(|| format!("--fix `{spec}` is not NAME=VALUE (e.g. cvp=5)"))?;
         let axis = axis_by_flag(name).with_context(|| format!("--fix `{spec}`"))?;
         let v: f64 = value.trim().parse().with_context(|| format!("--fix `{spec}`: `{value}` is not a number"))?;
+        if fixed[axis.index()].is_some() {
+            bail!("--fix: `{}` is fixed twice (give each parameter once)", axis_flag(axis).0);
+        }
         fixed[axis.index()] = Some(to_space(axis, v));
     }
     Ok(fixed)
@@ -221,9 +226,12 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
     let w = Waveforms::read(&args.waveform)?;
     let column = match &args.column {
         Some(c) => c.clone(),
-        None => w.resolve(&args.site, "_pressure_mmhg")?,
+        None => w.resolve_site(&args.site, "_pressure_mmhg")?,
     };
     let sampling = w.sampling(&args.time, 16)?;
+    if let Some(note) = sampling.coarse_note() {
+        warnings.push(Warning { kind: "coarse_sampling", message: format!("{}: {note}", w.path().display()) });
+    }
     let pressure = w.column(&column)?;
     // The library is in mmHg: a pulse in another unit would be matched, confidently, to the wrong state.
     w.check_mmhg(&column, &pressure)?;
@@ -235,6 +243,12 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
     for b in assess_beats(&pressure, sampling.dt, &beats) {
         let b = beat_warning(b);
         warnings.push(Warning { message: format!("{}: '{column}': {}", w.path().display(), b.message), ..b });
+    }
+    if let Some(m) = small_pulse_pressure(set.mean.pulse_pressure) {
+        warnings.push(Warning {
+            kind: "small_pulse_pressure",
+            message: format!("{}: '{column}': {m}", w.path().display()),
+        });
     }
     let mut measured = feature_values(&features, &set.mean)?;
     if let Some((patient, model)) = &scaling {
@@ -278,7 +292,8 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
         let out = serde_json::json!({
             "site": args.site,
             "column": column,
-            "beats": set.beats.len(),
+            "beats": if w.periodic_beat_s().is_some() { 1 } else { set.beats.len() },
+            "periodic_beat": w.periodic_beat_s().is_some(),
             "parameters": params,
             "features": feats,
             "misfit": estimate.misfit,
@@ -293,11 +308,14 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
         return Ok(code);
     }
     let mut s = String::new();
+    let beats_said = match w.periodic_beat_s() {
+        Some(period) => format!("1 declared periodic beat of {period} s"),
+        None => format!("{} beats", set.beats.len()),
+    };
     let _ = writeln!(
         s,
-        "{}: '{column}', {} beats; {} surrogates from {} library runs at the {} site{}",
+        "{}: '{column}', {beats_said}; {} surrogates from {} library runs at the {} site{}",
         w.path().display(),
-        set.beats.len(),
         features.len(),
         surrogates.runs(),
         args.site,

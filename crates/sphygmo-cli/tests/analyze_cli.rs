@@ -548,3 +548,226 @@ fn feature_onsets_lie_within_the_file() {
         assert!((100.0..=106.4).contains(&onset), "onset {onset}");
     }
 }
+
+/// One period (0.8 s, 800 rows from `t0`) of the standard record's columns, optionally declared periodic with
+/// `declared`, keeping the first `rows` rows.
+fn one_period(t0: f64, declared: Option<f64>, rows: usize, beats: usize) -> String {
+    let c = flow_coefficients();
+    let mut s = match declared {
+        Some(t) => format!("# periodic_beat_s = {t}\n"),
+        None => String::new(),
+    };
+    s.push_str("time_s,aortic_root_pressure_mmhg,aortic_root_flow_ml_s,radial_pressure_mmhg\n");
+    for i in 0..(800 * beats).min(rows) {
+        let t = i as f64 * DT;
+        let (p, q) = aortic(&c, t + 0.5);
+        let (pr, _) = aortic(&c, t + 0.5 - RADIAL_DELAY);
+        s.push_str(&format!("{:.4},{p:.6},{q:.6},{:.6}\n", t0 + t, 1.1 * pr - 8.0));
+    }
+    s
+}
+
+#[test]
+fn a_declared_periodic_beat_must_be_the_whole_record() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |name: &str, text: &str| write(dir.path(), name, text).to_str().unwrap().to_string();
+    // Cropped to 0.70 s of a 0.8 s beat, the comment kept.
+    let f = d("cropped.csv", &one_period(0.0, Some(0.8), 700, 1));
+    for cmd in [
+        &["analyze", "features", &f][..],
+        &["analyze", "pwv", &f, "--from", "aortic_root", "--to", "radial", "--distance-cm", "50"],
+    ] {
+        assert_clear_error(cmd, &["declares one periodic beat of 0.8 s", "spans 0.700000 s", "Remove the comment"]);
+    }
+    // A comment of 0.5 s before 1.2 beats, and of 0.8 s before 5 whole beats.
+    let f = d("short.csv", &one_period(0.0, Some(0.5), 960, 2));
+    assert_clear_error(&["analyze", "features", &f], &["periodic beat of 0.5 s", "spans 0.960000 s"]);
+    let f = d("five.csv", &one_period(0.0, Some(0.8), 4000, 5));
+    assert_clear_error(&["analyze", "features", &f], &["periodic beat of 0.8 s", "spans 4.000000 s"]);
+    // Within two steps (the simulator writes 0.833333333 over 834 rows of 1 ms) it is accepted.
+    let f = d("ok.csv", &one_period(0.0, Some(0.8013), 800, 1));
+    let (out, _) = run_in(dir.path(), &["analyze", "features", &f], 0);
+    assert!(out.contains("mean,"), "{out}");
+}
+
+#[test]
+fn results_of_a_periodic_beat_lie_in_the_file_and_count_one_beat() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "beat.csv", &one_period(10.0, Some(0.8), 800, 1));
+    let f = f.to_str().unwrap();
+    let (out, _) = run_in(dir.path(), &["analyze", "impedance", f, "--site", "aortic_root"], 0);
+    assert!(out.contains("1 declared periodic beat of 0.8 s (10.000-10.799 s)"), "{out}");
+    let (out, _) = run_in(dir.path(), &["analyze", "separate", f, "--site", "aortic_root"], 0);
+    assert!(out.contains("median over 1 declared periodic beat") && out.contains("mean over 1 declared"), "{out}");
+    let csv = std::fs::read_to_string(dir.path().join("beat_aortic_root_separation.csv")).unwrap();
+    let (_, rows) = parse_csv(&csv);
+    assert_eq!(rows.len(), 800, "one period of rows");
+    let times: Vec<f64> = rows.iter().map(|r| r[0].parse().unwrap()).collect();
+    assert!((times[0] - 10.0).abs() < 1e-9 && (times[799] - 10.799).abs() < 1e-9, "{:?}", (times[0], times[799]));
+    let (out, _) =
+        run_in(dir.path(), &["analyze", "pwv", f, "--from", "aortic_root", "--to", "radial", "--distance-cm", "50"], 0);
+    assert!(out.contains("over 1 declared periodic beat"), "{out}");
+    // `features` lists the one beat once, at the file's time.
+    let (out, _) = run_in(dir.path(), &["analyze", "features", f, "--column", "aortic_root"], 0);
+    let rows: Vec<&str> = out.lines().skip(1).collect();
+    assert_eq!(rows.len(), 2, "one beat and the mean: {out}");
+    let onset: f64 = rows[0].split(',').nth(1).unwrap().parse().unwrap();
+    assert!((10.0..=10.799).contains(&onset), "{out}");
+}
+
+#[test]
+fn impedance_warns_where_the_flow_harmonic_is_negligible() {
+    let dir = tempfile::tempdir().unwrap();
+    let rewrite = |flow: &dyn Fn(f64) -> f64| {
+        let mut s = String::new();
+        for line in standard_record().lines() {
+            if line.starts_with('#') || line.starts_with("time_s") {
+                s.push_str(line);
+            } else {
+                let mut v: Vec<String> = line.split(',').map(str::to_string).collect();
+                let t: f64 = v[0].parse().unwrap();
+                v[3] = format!("{:.6}", flow(t));
+                s.push_str(&v.join(","));
+            }
+            s.push('\n');
+        }
+        s
+    };
+    // A constant flow: no harmonic at all.
+    let f = write(dir.path(), "constant.csv", &rewrite(&|_| 5.0));
+    let (_, err) = run_in(dir.path(), &["analyze", "impedance", f.to_str().unwrap(), "--site", "aortic_root"], 0);
+    assert!(err.contains("harmonic(s) 1, 2, 3") && err.contains("meaningless"), "{err}");
+    // A pure sine at the heart rate with a tiny mean: Z(0) and harmonics 2… divide by almost nothing.
+    let f = write(dir.path(), "sine.csv", &rewrite(&|t| 0.01 + 100.0 * (2.0 * PI * t / PERIOD).sin()));
+    let (_, err) = run_in(dir.path(), &["analyze", "impedance", f.to_str().unwrap(), "--site", "aortic_root"], 0);
+    assert!(err.contains("harmonic(s) 0 (the mean flow), 2, 3"), "{err}");
+    // The ordinary record: only its 4th and 12th harmonics, where the half-sine flow's spectrum is 0, are named.
+    let f = write(dir.path(), "good.csv", &standard_record());
+    let (_, err) = run_in(dir.path(), &["analyze", "impedance", f.to_str().unwrap(), "--site", "aortic_root"], 0);
+    assert!(err.contains("harmonic(s) 4, 12 have an amplitude below"), "{err}");
+    let (_, err) = run_in(
+        dir.path(),
+        &["analyze", "impedance", f.to_str().unwrap(), "--site", "aortic_root", "--harmonics", "3", "--force"],
+        0,
+    );
+    assert!(!err.contains("meaningless"), "{err}");
+}
+
+#[test]
+fn duplicate_and_ambiguous_columns_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = standard_record();
+    let dup = good.replacen("radial_pressure_mmhg", " aortic_root_pressure_mmhg ", 1);
+    let f = write(dir.path(), "dup.csv", &dup);
+    assert_clear_error(
+        &["analyze", "features", f.to_str().unwrap()],
+        &["duplicate column name(s) 'aortic_root_pressure_mmhg' (columns 2, 5)"],
+    );
+    // A column `radial` beside `radial_pressure_mmhg`: `--column radial` is ambiguous.
+    let amb = good.replacen("aortic_root_velocity_cm_s", "radial", 1);
+    let f = write(dir.path(), "amb.csv", &amb);
+    assert_clear_error(
+        &["analyze", "features", f.to_str().unwrap(), "--column", "radial"],
+        &["'radial' is ambiguous", "'radial_pressure_mmhg'"],
+    );
+    // `--site` reads only SITE_pressure_mmhg and SITE_flow_ml_s.
+    let site = good.replacen("aortic_root_velocity_cm_s", "aortic_root", 1);
+    let f = write(dir.path(), "site.csv", &site);
+    let (out, _) = run_in(dir.path(), &["analyze", "impedance", f.to_str().unwrap(), "--site", "aortic_root"], 0);
+    assert!(out.contains("pressure 'aortic_root_pressure_mmhg'"), "{out}");
+}
+
+#[test]
+fn pwv_checks_its_distance_its_columns_and_its_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "good.csv", &standard_record());
+    let f = f.to_str().unwrap();
+    let pwv = |extra: &[&str]| {
+        let mut a = vec!["analyze", "pwv", f, "--from", "aortic_root"];
+        a.extend(extra);
+        a.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    let args = pwv(&["--to", "radial", "--distance-cm", "1e30"]);
+    assert_clear_error(
+        &args.iter().map(String::as_str).collect::<Vec<_>>(),
+        &["at most 500 cm", "not 1000000000000000000000000000000"],
+    );
+    let args = pwv(&["--to", "aortic_root_flow_ml_s", "--distance-cm", "50"]);
+    assert_clear_error(&args.iter().map(String::as_str).collect::<Vec<_>>(), &["is a pressure", "a flow"]);
+    // 60 ms over 2 cm: 0.33 m/s, outside 2–30 m/s, warned; over 50 cm (8.3 m/s), not.
+    let (out, err) = run_in(
+        dir.path(),
+        &pwv(&["--to", "radial", "--distance-cm", "2"]).iter().map(String::as_str).collect::<Vec<_>>(),
+        0,
+    );
+    assert!(out.contains("m/s") && err.contains("outside the physiological range 2–30 m/s"), "{err}");
+    let (_, err) = run_in(
+        dir.path(),
+        &pwv(&["--to", "radial", "--distance-cm", "50"]).iter().map(String::as_str).collect::<Vec<_>>(),
+        0,
+    );
+    assert!(!err.contains("physiological range"), "{err}");
+}
+
+/// The standard record's time column printed at `fs` Hz with `decimals` decimals (pressure and flow resampled).
+fn sampled(fs: f64, decimals: usize, seconds: f64) -> String {
+    let c = flow_coefficients();
+    let mut s = String::from("time_s,aortic_root_pressure_mmhg,aortic_root_flow_ml_s,radial_pressure_mmhg\n");
+    for i in 0..(seconds * fs) as usize {
+        let t = i as f64 / fs;
+        let (p, q) = aortic(&c, t + 0.5);
+        let (pr, _) = aortic(&c, t + 0.5 - RADIAL_DELAY);
+        s.push_str(&format!("{t:.decimals$},{p:.4},{q:.4},{:.4}\n", 1.1 * pr - 8.0));
+    }
+    s
+}
+
+#[test]
+fn rounded_timestamps_and_coarse_in_vivo_sampling_are_accepted() {
+    let dir = tempfile::tempdir().unwrap();
+    for (fs, decimals) in [(256.0, 4), (128.0, 3), (360.0, 3)] {
+        let f = write(dir.path(), &format!("r{fs}.csv"), &sampled(fs, decimals, 6.0));
+        let (out, _) = run_in(dir.path(), &["analyze", "features", f.to_str().unwrap()], 0);
+        assert!(out.contains("mean,0.8") || out.contains("mean,,0.8"), "{fs} Hz: {out}");
+    }
+    // Still refused: a missing sample (360 Hz, 3 decimals), a repeated one.
+    let text = sampled(360.0, 3, 6.0);
+    let mut lines: Vec<&str> = text.lines().collect();
+    lines.remove(1001);
+    let f = write(dir.path(), "gap.csv", &(lines.join("\n") + "\n"));
+    assert_clear_error(&["analyze", "features", f.to_str().unwrap()], &["not uniformly sampled at data row 1001"]);
+    let mut lines: Vec<&str> = text.lines().collect();
+    lines.insert(1001, lines[1001]);
+    let f = write(dir.path(), "dup.csv", &(lines.join("\n") + "\n"));
+    assert_clear_error(&["analyze", "features", f.to_str().unwrap()], &["not increasing"]);
+    // 40 Hz in seconds (the common in-vivo rate): accepted, with the warning that timing features are coarse.
+    let f = write(dir.path(), "r40.csv", &sampled(40.0, 3, 8.0));
+    let (out, err) = run_in(dir.path(), &["analyze", "features", f.to_str().unwrap()], 0);
+    assert!(out.contains("mean,") && err.contains("sampled at 40.0 Hz") && err.contains("below 100 Hz"), "{err}");
+    // 40 Hz in ms: named as ms; 10 Hz in s (dividing by 1000 would give a 8 ms record): not.
+    let ms: String = sampled(40.0, 3, 8.0)
+        .lines()
+        .map(|l| match l.split_once(',') {
+            Some((t, rest)) if t.parse::<f64>().is_ok() => format!("{},{rest}\n", t.parse::<f64>().unwrap() * 1e3),
+            _ => format!("{l}\n"),
+        })
+        .collect();
+    let f = write(dir.path(), "ms40.csv", &ms);
+    assert_clear_error(&["analyze", "features", f.to_str().unwrap()], &["milliseconds", "divide it by 1000"]);
+    let f = write(dir.path(), "r10.csv", &sampled(10.0, 3, 8.0));
+    let o = sphygmo(&["analyze", "features", f.to_str().unwrap()]);
+    let err = stderr(&o);
+    assert!(!o.status.success() && err.contains("20 Hz or more") && !err.contains("milliseconds"), "{err}");
+}
+
+#[test]
+fn a_tiny_pulse_pressure_is_warned_about() {
+    let dir = tempfile::tempdir().unwrap();
+    let flat = transformed(1.0, |p| 90.0 + (p - 90.0) * 0.01);
+    let f = write(dir.path(), "flat.csv", &flat);
+    let (_, err) = run_in(dir.path(), &["analyze", "features", f.to_str().unwrap(), "--column", "aortic_root"], 0);
+    assert!(err.contains("mmHg, below 5 mmHg: implausibly small for an arterial pulse"), "{err}");
+    let f = write(dir.path(), "good.csv", &standard_record());
+    let (_, err) = run_in(dir.path(), &["analyze", "features", f.to_str().unwrap()], 0);
+    assert!(!err.contains("implausibly small"), "{err}");
+}

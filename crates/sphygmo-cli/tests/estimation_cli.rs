@@ -294,3 +294,74 @@ fn estimate_refuses_wrong_units_and_warns_on_untrustworthy_estimates() {
     let help = sphygmo(&["estimate", "--help"]);
     assert!(text(&help).0.contains("--strict") && text(&help).0.contains("code 2"), "{}", text(&help).0);
 }
+
+#[test]
+fn estimate_names_underdetermined_fits_repeated_fixes_small_pulses_and_ambiguous_columns() {
+    let dir = temp_dir("estimate-issue-classes");
+    let clean = pulse_csv(&dir, "clean.csv", 1.0, |p, _| p, false);
+    let lib = dir.join("lib");
+    write_matching_library(&lib, &clean);
+    let l = lib.to_str().unwrap();
+
+    // Fewer features than free parameters: a misfit near 0 says nothing; warned, naming both counts.
+    for features in ["period", "mean,systolic"] {
+        let (out, err) =
+            estimate_exits(&["--library", l, "--waveform", &clean, "--features", features, "--json", "--strict"], 2);
+        assert!(warning_kinds(&out).contains(&"underdetermined".to_string()), "{features}: {out}");
+        let n = features.split(',').count();
+        assert!(err.contains(&format!("{n} feature(s) are matched for 6 free parameter(s)")), "{err}");
+    }
+    // Six features for five free parameters is not underdetermined.
+    let (out, _) = estimate_exits(&["--library", l, "--waveform", &clean, "--fix", "cvp=5", "--json"], 0);
+    assert!(!warning_kinds(&out).contains(&"underdetermined".to_string()), "{out}");
+
+    // A parameter fixed twice is an error naming it.
+    let (_, err) = estimate_exits(&["--library", l, "--waveform", &clean, "--fix", "hr=72,hr=80"], 1);
+    assert!(err.contains("`hr` is fixed twice"), "{err}");
+    let (_, err) = estimate_exits(&["--library", l, "--waveform", &clean, "--fix", "cvp=5", "--fix", "cvp=6"], 1);
+    assert!(err.contains("`cvp` is fixed twice"), "{err}");
+
+    // A pulse pressure of 0.45 mmHg: warned.
+    let flat = pulse_csv(&dir, "flat.csv", 1.0, |p, _| 90.0 + (p - 80.0) * 0.45 / 40.0, false);
+    let (out, err) = estimate_exits(&["--library", l, "--waveform", &flat, "--json", "--strict"], 2);
+    assert!(warning_kinds(&out).contains(&"small_pulse_pressure".to_string()), "{out}");
+    assert!(err.contains("implausibly small for an arterial pulse"), "{err}");
+
+    // `--site radial` reads `radial_pressure_mmhg`, not a column named `radial`; duplicate names are refused.
+    let text_of = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap();
+    let mut two = String::from("time_s,radial,radial_pressure_mmhg\n");
+    for line in text_of("clean.csv").lines().skip(1) {
+        let (t, p) = line.split_once(',').unwrap();
+        let p: f64 = p.parse().unwrap();
+        two.push_str(&format!("{t},{:.5},{p:.5}\n", 0.5 * p));
+    }
+    std::fs::write(dir.join("two.csv"), &two).unwrap();
+    let two_path = dir.join("two.csv");
+    let (out, _) = estimate_exits(&["--library", l, "--waveform", two_path.to_str().unwrap(), "--json"], 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["column"], "radial_pressure_mmhg");
+    let dup =
+        two.replacen("time_s,radial,radial_pressure_mmhg", "time_s,radial_pressure_mmhg, radial_pressure_mmhg", 1);
+    std::fs::write(dir.join("dup.csv"), dup).unwrap();
+    let (_, err) = estimate_exits(&["--library", l, "--waveform", dir.join("dup.csv").to_str().unwrap()], 1);
+    assert!(err.contains("duplicate column name(s) 'radial_pressure_mmhg' (columns 2, 3)"), "{err}");
+
+    // The in-vivo brachial record of Zambanini et al. (pylsewave's data; 40 Hz, one beat of 0.8 s, 80 mmHg at
+    // both ends), as a CSV declaring its one beat periodic: estimated, with the coarse-sampling warning. Before,
+    // the 25 ms step was refused as a time column in milliseconds.
+    let invivo = "0.0,80.\n0.025,79.0\n0.05,77.0\n0.075,75.0\n0.1,75.0\n0.125,80.0\n0.15,90.\n0.175,110.\n0.2,115.0\n\
+                  0.225,115.0\n0.25,116.0\n0.275,115.0\n0.3,112.5\n0.325,111.0\n0.35,110.0\n0.375,108.0\n0.4,105.\n\
+                  0.425,99.0\n0.45,98.8\n0.475,99.0\n0.5,99.0\n0.525,99.0\n0.55,99.0\n0.575,97.0\n0.6,95.0\n\
+                  0.625,92.5\n0.65,90.0\n0.675,89.0\n0.7,88.0\n0.725,86.0\n0.75,85.0\n0.775,84.0\n";
+    let path = dir.join("invivo.csv");
+    std::fs::write(&path, format!("# periodic_beat_s = 0.8\ntime_s,brachial_pressure_mmhg\n{invivo}")).unwrap();
+    let (out, err) = estimate_exits(
+        &["--library", l, "--waveform", path.to_str().unwrap(), "--column", "brachial_pressure_mmhg", "--json"],
+        0,
+    );
+    assert!(warning_kinds(&out).contains(&"coarse_sampling".to_string()), "{out}");
+    assert!(err.contains("sampled at 40.0 Hz") && !err.contains("milliseconds"), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["beats"], 1, "one declared periodic beat: {out}");
+    assert!(v["parameters"]["hr"]["value"].as_f64().unwrap().is_finite());
+}

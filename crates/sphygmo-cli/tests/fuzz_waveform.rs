@@ -85,7 +85,10 @@ fn analyse_signal(x: &[f64], dt: f64) -> Result<(), TestCaseError> {
 fn analyse_csv(bytes: &[u8]) -> Result<(), TestCaseError> {
     let Ok(w) = Waveforms::parse(Path::new("fuzz.csv"), bytes) else { return Ok(()) };
     let Ok(sampling) = w.sampling("time_s", 16) else { return Ok(()) };
-    prop_assert!(sampling.dt.is_finite() && sampling.dt > 0.0 && sampling.dt <= 0.02, "{sampling:?}");
+    prop_assert!(
+        sampling.dt.is_finite() && sampling.dt > 0.0 && sampling.dt <= sphygmo::analysis::record::MAX_STEP_S,
+        "{sampling:?}"
+    );
     prop_assert!(sampling.rows >= 16 && sampling.end().is_finite());
     let Some(col) = w.first_with_suffix("_pressure_mmhg").map(str::to_string) else { return Ok(()) };
     let Ok(x) = w.column(&col) else { return Ok(()) };

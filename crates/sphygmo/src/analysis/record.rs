@@ -2,9 +2,12 @@
 //! pulse is named instead of being turned into confident numbers.
 //!
 //! - [`check_time`]: a time column must be finite, strictly increasing, uniformly sampled (steps within 1 % of the
-//!   mean step: CSV values are rounded when printed) and look like seconds. Pulse analysis needs at least 50 Hz
-//!   (a step of at most [`MAX_STEP_S`] = 20 ms: the upstroke lasts 50–150 ms); a larger step is almost always a
-//!   column in milliseconds (a 1 kHz record in ms has a step of 1), and the message says so. A record shorter
+//!   mean step, or within the printed precision: [`check_time_printed`]) and look like seconds. Pulse analysis
+//!   needs at least 20 Hz (a step of at most [`MAX_STEP_S`] = 50 ms: the upstroke lasts 50–150 ms, two to three
+//!   steps at 20 Hz); below 100 Hz the timing features are coarse ([`coarse_sampling`], a warning). A larger step
+//!   is often a column in milliseconds (a 1 kHz record in ms has a step of 1), and the message says so when the
+//!   column divided by 1000 would be a plausible record (a step of at most 50 ms, a span of at least
+//!   [`MIN_SPAN_S`]). A record shorter
 //!   than [`MIN_SPAN_S`] holds no beat at any heart rate up to 200 bpm; in seconds that is a very short record,
 //!   but a column in minutes or hours looks exactly like it, and the message says that too.
 //! - [`check_pressure_mmhg`]: an arterial pressure in mmHg lies between about 0 and 300 mmHg, with a systolic
@@ -29,8 +32,14 @@
 use super::beats::Beats;
 use super::signal::{interp, median};
 
-/// The largest time step accepted (s): 50 Hz. Coarser sampling cannot resolve the upstroke.
-pub const MAX_STEP_S: f64 = 0.02;
+/// The largest time step accepted (s): 20 Hz. Coarser sampling cannot resolve the upstroke at all (it lasts
+/// 50–150 ms: two or three samples at 20 Hz). Published in-vivo records are often 40 Hz (25 ms).
+pub const MAX_STEP_S: f64 = 0.05;
+/// Below this sampling rate (a step above 10 ms, 100 Hz) the features that depend on timing (max dP/dt, time to
+/// peak, time to the notch) are coarse: [`coarse_sampling`] says so.
+pub const COARSE_STEP_S: f64 = 0.01;
+/// A pulse pressure below this (mmHg) is implausibly small for an arterial pulse: [`small_pulse_pressure`].
+pub const MIN_PULSE_PRESSURE_MMHG: f64 = 5.0;
 /// The shortest record span accepted (s): one beat at 200 bpm.
 pub const MIN_SPAN_S: f64 = 0.3;
 /// The lowest systolic (maximum) pressure accepted (mmHg).
@@ -83,9 +92,9 @@ pub enum TimeProblem {
     NotUniform { index: usize, step_s: f64, mean_step_s: f64 },
     #[error(
         "time column: a step of {step_s} s ({rate:.3} Hz) over {span_s} s; pulse analysis needs the time in seconds, \
-         sampled at 50 Hz or more (a step of at most 20 ms).{hint}",
+         sampled at 20 Hz or more (a step of at most 50 ms).{hint}",
         rate = 1.0 / .step_s,
-        hint = if .step_s * 1e-3 <= MAX_STEP_S {
+        hint = if ms_is_plausible(*.step_s, *.span_s) {
             format!(" This looks like a time column in milliseconds (a step of {} ms over {:.3} s): divide it by 1000",
                 .step_s, .span_s * 1e-3)
         } else {
@@ -101,9 +110,29 @@ pub enum TimeProblem {
     TooShortSpan { span_s: f64, samples: usize },
 }
 
+/// Whether a column with this step and span, read as milliseconds, is a plausible record in seconds: a step
+/// within [`MAX_STEP_S`] (and not below 1 µs) and a span of at least [`MIN_SPAN_S`]. Only then is the column
+/// named as one in ms (dividing a 40 Hz column in s by 1000 gives another error, not a record).
+fn ms_is_plausible(step_s: f64, span_s: f64) -> bool {
+    let (step, span) = (step_s * 1e-3, span_s * 1e-3);
+    (1e-6..=MAX_STEP_S).contains(&step) && span >= MIN_SPAN_S
+}
+
 /// Check a time column (module doc): at least `min_samples` samples (and 2), finite, strictly increasing, uniform,
 /// in seconds.
 pub fn check_time(t: &[f64], min_samples: usize) -> Result<Sampling, TimeProblem> {
+    check_time_printed(t, min_samples, None)
+}
+
+/// [`check_time`] for a column printed with a known resolution (`resolution_s`: one unit of the last printed
+/// decimal, e.g. 1e-4 for `0.0039`). Rounding to that resolution moves each time by up to half a unit, so a step
+/// may differ from the mean step by up to one unit and a time from the uniform grid through the first sample by up
+/// to one unit (the first sample is rounded too). A step is accepted when it is within 1 % of the mean step
+/// (`(last − first)/(n − 1)`), or within one printed unit of it while every time lies within one printed unit
+/// (plus 1 % of a step) of the uniform grid: a 256 Hz record printed with 4 decimals (steps 0.0039 and 0.0040)
+/// passes, a missing sample (a step of twice the mean) does not, as long as the resolution is finer than the
+/// step; a resolution as coarse as the step gives repeated times, refused as not increasing.
+pub fn check_time_printed(t: &[f64], min_samples: usize, resolution_s: Option<f64>) -> Result<Sampling, TimeProblem> {
     let needed = min_samples.max(2);
     if t.len() < needed {
         return Err(TimeProblem::TooFew { got: t.len(), needed });
@@ -123,10 +152,21 @@ pub fn check_time(t: &[f64], min_samples: usize) -> Result<Sampling, TimeProblem
     if !(dt.is_finite() && dt > 0.0) {
         return Err(TimeProblem::NotIncreasing { index: n - 1, value: t[n - 1], previous: t[0] });
     }
+    let unit = resolution_s.filter(|r| r.is_finite() && *r > 0.0 && *r < dt).unwrap_or(0.0);
+    // Each step first (a gap or a jump is named where it is), then, for a rounded column, the times against the
+    // uniform grid (a drift of the clock).
+    let tolerance = unit * (1.0 + 1e-9) + 0.01 * dt;
     for i in 1..n {
         let step = t[i] - t[i - 1];
-        if !((step - dt).abs() <= 0.01 * dt) {
+        if !((step - dt).abs() <= tolerance) {
             return Err(TimeProblem::NotUniform { index: i, step_s: step, mean_step_s: dt });
+        }
+    }
+    if unit > 0.0 {
+        for i in 1..n {
+            if !((t[i] - (t[0] + i as f64 * dt)).abs() <= tolerance) {
+                return Err(TimeProblem::NotUniform { index: i, step_s: t[i] - t[i - 1], mean_step_s: dt });
+            }
         }
     }
     if dt > MAX_STEP_S {
@@ -136,6 +176,31 @@ pub fn check_time(t: &[f64], min_samples: usize) -> Result<Sampling, TimeProblem
         return Err(TimeProblem::TooShortSpan { span_s, samples: n });
     }
     Ok(Sampling { t0_s: t[0], dt_s: dt, samples: n })
+}
+
+/// A note that sampling every `dt_s` s is coarse for the timing features (below 100 Hz), or `None`.
+pub fn coarse_sampling(dt_s: f64) -> Option<String> {
+    (dt_s > COARSE_STEP_S).then(|| {
+        format!(
+            "sampled at {:.1} Hz (a step of {:.1} ms), below 100 Hz: max dP/dt, the time to peak and the time to the \
+             notch are resolved only to about a step (the upstroke lasts 50–150 ms, {:.0}–{:.0} steps), so they are \
+             coarse",
+            1.0 / dt_s,
+            1e3 * dt_s,
+            0.05 / dt_s,
+            0.15 / dt_s
+        )
+    })
+}
+
+/// A warning that a mean pulse pressure (mmHg) below [`MIN_PULSE_PRESSURE_MMHG`] is implausibly small, or `None`.
+pub fn small_pulse_pressure(pulse_pressure_mmhg: f64) -> Option<String> {
+    (!(pulse_pressure_mmhg >= MIN_PULSE_PRESSURE_MMHG)).then(|| {
+        format!(
+            "the pulse pressure is {pulse_pressure_mmhg:.3} mmHg, below {MIN_PULSE_PRESSURE_MMHG} mmHg: implausibly \
+             small for an arterial pulse (a flat or heavily damped signal, or not a pressure pulse?)"
+        )
+    })
 }
 
 /// The range of a pressure record (mmHg).
@@ -351,6 +416,34 @@ mod tests {
         assert!(matches!(check_time(&nan, 16), Err(TimeProblem::NonFinite { index: 7, .. })));
         assert!(matches!(check_time(&t[..3], 16), Err(TimeProblem::TooFew { got: 3, needed: 16 })));
         assert!(check_time(&[-f64::MAX, f64::MAX], 2).is_err());
+    }
+
+    #[test]
+    fn rounded_columns_coarse_rates_and_the_ms_hint() {
+        // 256 Hz printed with 4 decimals: steps of 0.0039 and 0.0040 (2.4 % from the mean step).
+        let t: Vec<f64> = (0..2000).map(|i| (i as f64 / 256.0 * 1e4).round() / 1e4).collect();
+        assert!(matches!(check_time(&t, 16), Err(TimeProblem::NotUniform { .. })), "strict without the precision");
+        let s = check_time_printed(&t, 16, Some(1e-4)).unwrap();
+        assert!((s.dt_s - 1.0 / 256.0).abs() < 1e-7, "{s:?}");
+        // A missing sample, a drifting clock: still refused.
+        let mut gap = t.clone();
+        gap.remove(1000);
+        assert!(matches!(check_time_printed(&gap, 16, Some(1e-4)), Err(TimeProblem::NotUniform { index: 1000, .. })));
+        let drift: Vec<f64> =
+            (0..2000).map(|i| ((i as f64 + if i > 1000 { 0.5 } else { 0.0 }) / 256.0 * 1e4).round() / 1e4).collect();
+        assert!(check_time_printed(&drift, 16, Some(1e-4)).is_err());
+        // 40 Hz in s: accepted, coarse; in ms: named as ms; 10 Hz in s (÷ 1000 gives 8 ms): not named as ms.
+        let t40: Vec<f64> = (0..320).map(|i| i as f64 * 0.025).collect();
+        let s = check_time(&t40, 16).unwrap();
+        assert!(coarse_sampling(s.dt_s).unwrap().contains("40.0 Hz"));
+        assert!(coarse_sampling(1e-3).is_none());
+        let ms: Vec<f64> = t40.iter().map(|t| t * 1e3).collect();
+        assert!(check_time(&ms, 16).unwrap_err().to_string().contains("divide it by 1000"));
+        let t10: Vec<f64> = (0..80).map(|i| i as f64 * 0.1).collect();
+        let e = check_time(&t10, 16).unwrap_err().to_string();
+        assert!(!e.contains("milliseconds") && e.contains("Is the column a time in seconds"), "{e}");
+        assert!(small_pulse_pressure(0.45).unwrap().contains("implausibly small"));
+        assert!(small_pulse_pressure(40.0).is_none() && small_pulse_pressure(f64::NAN).is_some());
     }
 
     #[test]

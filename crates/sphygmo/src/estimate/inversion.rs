@@ -30,8 +30,9 @@
 //! range from a bound of the space (the minimum may lie outside it), a final misfit above what the surrogates'
 //! own error explains ([`MISFIT_FACTOR`] × Σ e_i², e_i the RMS relative leave-one-out error of surrogate i at the
 //! library's runs, [`Surrogates::leave_one_out_errors`]; with a floor of (0.1 %)² per feature, below any
-//! measurement's precision), and a library whose runs are missing, failed or unsteady relative to its header's
-//! points.
+//! measurement's precision), a library whose runs are missing, failed or unsteady relative to its header's
+//! points, and fewer features matched than free parameters (underdetermined: a family of parameter sets fits
+//! them, and a misfit near 0 says nothing).
 //!
 //! **Non-dimensionalization** (4.3.1)–(4.3.5) ([`Scaling`]): t̃ = t c0/L, P̃ = P/(ρc0²), Ã = A/L² (so volumes scale
 //! as L³). A patient's features are moved to the model's scale (c0 = 462 cm/s, L = 165 cm) before the
@@ -203,6 +204,11 @@ pub enum EstimationWarning {
         factor = MISFIT_FACTOR
     )]
     MisfitAboveSurrogateError { misfit: f64, expected: f64 },
+    #[error(
+        "underdetermined: {features} feature(s) are matched for {free} free parameter(s); many parameter sets fit \
+         them equally (a misfit near 0 says nothing): match at least {free} features, or fix parameters with --fix"
+    )]
+    Underdetermined { features: usize, free: usize },
 }
 
 impl EstimationWarning {
@@ -213,6 +219,7 @@ impl EstimationWarning {
             EstimationWarning::FeatureOutsideLibrary { .. } => "feature_outside_library",
             EstimationWarning::OnBound { .. } => "parameter_on_bound",
             EstimationWarning::MisfitAboveSurrogateError { .. } => "misfit_above_surrogate_error",
+            EstimationWarning::Underdetermined { .. } => "underdetermined",
         }
     }
 }
@@ -249,6 +256,10 @@ pub fn assess(
     estimate: &Estimate,
 ) -> Vec<EstimationWarning> {
     let mut out = Vec::new();
+    let free = fixed.iter().filter(|f| f.is_none()).count();
+    if surrogates.features.len() < free {
+        out.push(EstimationWarning::Underdetermined { features: surrogates.features.len(), free });
+    }
     for ((&feature, &value), (min, max)) in surrogates.features.iter().zip(measured).zip(surrogates.feature_ranges()) {
         let margin = RANGE_MARGIN * (max - min);
         if !(value >= min - margin && value <= max + margin) {
@@ -777,6 +788,29 @@ mod tests {
         let back = patient.point_to(&q, &model);
         assert!((back.elv_max_dyn_cm5 - p.elv_max_dyn_cm5).abs() < 1e-9);
         assert!(Scaling::new(-1.0, 165.0, 1.05).is_err());
+    }
+
+    #[test]
+    fn fewer_features_than_free_parameters_is_named_underdetermined() {
+        let library = synthetic_library();
+        let features = [Feature::Period];
+        let s = Surrogates::build(&library, "radial", &features, ShepardOptions::default()).unwrap();
+        let truth = [0.42, 0.61, 0.37, 0.55, 0.28, 0.47];
+        let measured = feature_values(&features, &synthetic(&truth)).unwrap();
+        let e = invert(&s, &measured, &[None; 6], &InversionOptions::default()).unwrap();
+        let w = assess(&s, &measured, &[None; 6], &e);
+        assert!(w.contains(&EstimationWarning::Underdetermined { features: 1, free: 6 }), "{w:?}");
+        let text = w.iter().map(|w| w.to_string()).collect::<Vec<_>>().join("\n");
+        assert!(text.contains("1 feature(s) are matched for 6 free parameter(s)"), "{text}");
+        assert_eq!(EstimationWarning::Underdetermined { features: 1, free: 6 }.kind(), "underdetermined");
+        // With five parameters fixed, one feature for one parameter is determined.
+        let mut fixed = [None; 6];
+        for (k, f) in fixed.iter_mut().enumerate().skip(1) {
+            *f = Some(e.point.to_array()[k]);
+        }
+        assert!(!assess(&s, &measured, &fixed, &e)
+            .iter()
+            .any(|w| matches!(w, EstimationWarning::Underdetermined { .. })));
     }
 
     #[test]
