@@ -42,7 +42,7 @@ pub struct LumpedArgs {
     /// Seconds to run on after the steady state (whole beats); default 60 s with --baroreflex or --step-svr.
     #[arg(long, value_name = "S")]
     pub duration: Option<f64>,
-    /// Largest integration step (ms, 0.01–2).
+    /// Largest integration step (ms); 0.01 to 2.
     #[arg(long, default_value_t = 0.5, value_name = "MS")]
     pub step_ms: f64,
     /// Write steady_beat.csv (time s; pressures mmHg, LV volume ml, valve flow ml/s) and, after a transient,

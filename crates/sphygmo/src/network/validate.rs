@@ -536,16 +536,19 @@ fn check_scalars(d: &NetworkDescription, p: &mut Problems) {
             Err(e) => p.add("inlet", None, e.to_string()),
             Ok(w) => {
                 // The time average over a period (the waveform is piecewise linear: 2000 points resolve it far
-                // below any sample spacing a field recording has). A root inflow that carries no blood into the
-                // tree on average is no circulation: the arteries would drain below the venous pressure.
+                // below any sample spacing a field recording has). A root inflow that takes blood out of the tree
+                // on average is no circulation: the arteries would drain below the venous pressure. A zero mean
+                // (a pure oscillation, as the verification's linear-wave cases use) is allowed.
                 let n = 2000;
                 let mean = (0..n).map(|k| w.at((k as f64 + 0.5) * i.period_s / n as f64)).sum::<f64>() / n as f64;
-                if !(mean > 0.0) {
+                let peak = i.flow_ml_s.iter().fold(0.0f64, |m, q| m.max(q.abs()));
+                if !(mean >= -1e-6 * peak) {
                     p.add(
                         "inlet",
                         Some("flow_ml_s"),
                         format!(
-                            "its mean over the period is {mean:.4} ml/s: a root inflow must carry blood into the tree"
+                            "its mean over the period is {mean:.4} ml/s, out of the tree: a root inflow must carry \
+                             blood into the tree (or, for a pure oscillation, none on average)"
                         ),
                     );
                 }
