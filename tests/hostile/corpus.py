@@ -52,6 +52,9 @@ class Runner:
         self.verbose = verbose
         self.results = []  # (family, name, outcome, detail)
         self.counter = 0
+        # Older binaries (before issue #11) have no --allow-unconverged and keep an unconverged beat anyway.
+        help_text = subprocess.run([self.binary, "simulate", "--help"], capture_output=True).stdout.decode(errors="replace")
+        self.keep_unconverged = ["--allow-unconverged"] if "--allow-unconverged" in help_text else []
 
     def tmp(self, tag):
         self.counter += 1
@@ -200,7 +203,7 @@ def consistency_case(r, family, name, f, d, beats=4, slow_ok=False):
             return r.record(family, name, "silent nonsense", f"exit {code} without a message")
         return r.record(family, name, "clear error", (err or out).strip().splitlines()[0][:200])
     o = d / "out"
-    code, out, err, _ = r.run(["simulate", "--network", f, "--beats", beats, "--allow-unconverged", "--out", o], timeout=60 if slow_ok else 300)
+    code, out, err, _ = r.run(["simulate", "--network", f, "--beats", beats, *r.keep_unconverged, "--out", o], timeout=60 if slow_ok else 300)
     if code is None and slow_ok:
         return r.record(family, name, "accepted", "valid, and its run is long (stopped after 60 s)")
     c = r.crash(code, err)
@@ -456,10 +459,10 @@ def set_family(r):
     names = [n for n in names if re.match(r"^[a-z_0-9]+$", n)]
     for n in names:
         for v in ["nan", "inf", "-inf", "1e308", "-1e308", "abc", ""]:
-            r.expect_error("set", f"{n}={v}", ["simulate", "--network", Y, "--set", f"{n}={v}", "--beats", "1", "--allow-unconverged"])
+            r.expect_error("set", f"{n}={v}", ["simulate", "--network", Y, "--set", f"{n}={v}", "--beats", "1", *r.keep_unconverged])
         # A denormal: numerically zero, which some parameters (a pressure, a dead volume) may legitimately be.
         d = r.tmp("set")
-        args = ["simulate", "--network", Y, "--set", f"{n}=1e-320", "--beats", "2", "--allow-unconverged", "--out", d / "o"]
+        args = ["simulate", "--network", Y, "--set", f"{n}=1e-320", "--beats", "2", *r.keep_unconverged, "--out", d / "o"]
         code, out, err, _ = r.run(args)
         c = r.crash(code, err)
         if c:
