@@ -23,7 +23,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use crate::output::{command_line, refuse_existing, InputRecord, OutputSet};
+use crate::output::{command_line, refuse_existing, same_file, InputRecord, OutputSet};
 use crate::plot::{line_plot, Panel, Series};
 use crate::waveform_csv::{Sampling, Waveforms};
 
@@ -258,14 +258,6 @@ impl Outputs {
         set.write(&format!("{}.csv", self.name), csv_text.as_bytes())?;
         let inputs = [InputRecord::file("waveforms", &self.input)?];
         set.commit(&format!("analyze {}", self.name), &command_line(), &inputs)
-    }
-}
-
-/// Whether two paths name the same existing file.
-fn same_file(a: &Path, b: &Path) -> bool {
-    match (a.canonicalize(), b.canonicalize()) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
     }
 }
 

@@ -232,7 +232,7 @@ impl OutputSet {
 }
 
 /// Whether `a` (which may not exist yet) and `b` name the same file.
-fn same_file(a: &Path, b: &Path) -> bool {
+pub fn same_file(a: &Path, b: &Path) -> bool {
     let Ok(b) = b.canonicalize() else { return false };
     if let Ok(a) = a.canonicalize() {
         return a == b;

@@ -198,41 +198,24 @@ impl Shepard {
 
     /// F̃(p). No allocation. At a node, its value exactly.
     pub fn evaluate(&self, p: &[f64]) -> Result<f64, ShepardError> {
-        assert_eq!(p.len(), self.n, "evaluation point of the wrong dimension");
-        let n = self.n;
-        let (mut sw, mut swq) = (0.0, 0.0);
-        for k in 0..self.values.len() {
-            let x = &self.nodes[k * n..(k + 1) * n];
-            let d = x.iter().zip(p).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
-            let r = self.rw[k];
-            if d >= r {
-                continue;
-            }
-            if d == 0.0 {
-                return Ok(self.values[k]);
-            }
-            let w = ((r - d) / (r * d)).powi(2);
-            sw += w;
-            swq += w * self.nodal(k, p);
-        }
-        if sw > 0.0 {
-            Ok(swq / sw)
-        } else {
-            Err(ShepardError::OutsideSupport)
-        }
+        self.weighted_mean(p, None)
     }
-}
 
-impl Shepard {
     /// F̃(p) without node `skip`'s own term (its weight and nodal function left out), for a leave-one-out
     /// estimate of the interpolant's error at the nodes: evaluated at node `skip`, it predicts that node's value
     /// from the others. Optimistic, as the other nodes' quadratics were fitted with `skip`'s value among their
     /// neighbours. No allocation.
     pub fn evaluate_without(&self, p: &[f64], skip: usize) -> Result<f64, ShepardError> {
+        self.weighted_mean(p, Some(skip))
+    }
+
+    /// The weighted mean (4.4.4), weights (4.4.8)–(4.4.10), of the nodal functions whose support holds `p`, leaving out
+    /// node `skip` if given.
+    fn weighted_mean(&self, p: &[f64], skip: Option<usize>) -> Result<f64, ShepardError> {
         assert_eq!(p.len(), self.n, "evaluation point of the wrong dimension");
         let n = self.n;
         let (mut sw, mut swq) = (0.0, 0.0);
-        for k in (0..self.values.len()).filter(|&k| k != skip) {
+        for k in (0..self.values.len()).filter(|&k| Some(k) != skip) {
             let x = &self.nodes[k * n..(k + 1) * n];
             let d = x.iter().zip(p).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
             let r = self.rw[k];
