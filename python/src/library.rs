@@ -1,0 +1,575 @@
+//! Libraries of runs (Section 4.4) and estimation (Section 4.5.3) from Python: the plan (screening and header), the
+//! library folder (begin, write each run as it comes, finish), one run at one point (what a Dask worker calls), the
+//! native multi-threaded build, opening a library, and the estimate from a measured pulse.
+//!
+//! The folder is the CLI's (`library.json`, `runs/point-IIII.json`, every file written whole under a temporary name
+//! and renamed), so a library built from Python is read, shown, resumed and estimated from by `sphygmo`, and back.
+//! Everything here is Rust values in and out (JSON text for headers, points and runs); `lib.rs`-style wrappers at
+//! the bottom release the GIL around every run.
+
+use crate::bind::{fail, map_err, because, Fail, Kind};
+use crate::PyNetwork;
+use numpy::PyReadonlyArray1;
+use pyo3::prelude::*;
+use serde_json::json;
+use sphygmo::analysis::beats::detect_beats;
+use sphygmo::analysis::features::{features_of_beats, FeatureOptions};
+use sphygmo::analysis::record::{assess_beats, check_pressure_mmhg, small_pulse_pressure};
+use sphygmo::estimate::inversion::{
+    assess, feature_values, invert, library_completeness, Feature, InversionOptions, Scaling, Surrogates,
+    THESIS_FEATURES,
+};
+use sphygmo::estimate::library::{run_point, Library, LibraryHeader, LibraryPhysics, LibraryPoint, LibraryRun};
+use sphygmo::estimate::shepard::ShepardOptions;
+use sphygmo::estimate::{screen, Axis, EstimationPoint, ParameterSpace, ScreeningCriteria};
+use sphygmo::network::Network;
+use sphygmo::solver::{Friction, LumpedOptions, Parameters, SolverOptions, Wall};
+use sphygmo::units::{cgs_to_mmhg_per_ml, mmhg_per_ml_to_cgs};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+
+// ---------------------------------------------------------------------------------------------------------------
+// Plan
+
+/// What `Library.build` asks for (the CLI's `library build` options).
+pub struct PlanRequest {
+    pub grid: usize,
+    pub map_range: (f64, f64),
+    pub co_range: (f64, f64),
+    /// (axis column name as `sphygmo space --axis` takes it, min, max).
+    pub axes: Vec<(String, f64, f64)>,
+    pub friction: Option<String>,
+    pub wall: Option<String>,
+    pub tolerance: f64,
+    pub beats: usize,
+    pub cfl: f64,
+    pub threads: usize,
+}
+
+/// An axis by the column name of `sphygmo space` (`hr_bpm`, `elv_max_dyn_cm5`, `edv_ml`, `omega_percent`,
+/// `cvp_mmhg`, `svr_pru`).
+fn axis_column(axis: Axis) -> &'static str {
+    match axis {
+        Axis::Omega => "omega_percent",
+        a => a.name(),
+    }
+}
+
+fn pair(what: &str, (a, b): (f64, f64)) -> Result<(f64, f64), Fail> {
+    if !(a.is_finite() && b.is_finite() && a < b) {
+        return Err(fail(Kind::Config, format!("{what} ({a}, {b}): needs finite MIN < MAX")));
+    }
+    Ok((a, b))
+}
+
+/// Screen the space in the reduced lumped model and make the header, as `sphygmo library build` does before it runs
+/// anything.
+pub fn plan(net: &Network, r: &PlanRequest) -> Result<LibraryHeader, Fail> {
+    if r.threads == 0 || r.threads > 256 {
+        return Err(fail(Kind::Config, format!("threads must lie in 1..=256, got {}", r.threads)));
+    }
+    if !(r.cfl > 0.0 && r.cfl <= 1.0) {
+        return Err(fail(Kind::Config, format!("cfl must lie in (0, 1], got {}", r.cfl)));
+    }
+    if !(r.tolerance > 0.0 && r.tolerance < 1.0) {
+        return Err(fail(Kind::Config, format!("tolerance must lie in (0, 1), got {}", r.tolerance)));
+    }
+    if r.beats < 2 || r.beats > 10_000 {
+        return Err(fail(Kind::Config, format!("beats must lie in 2..=10000, got {}", r.beats)));
+    }
+    if net.description().heart.is_none() {
+        return Err(fail(Kind::Config, "a library needs a network driven by a [heart] (the reduced model)"));
+    }
+    let thesis = ParameterSpace::thesis();
+    let mut ranges: [(f64, f64); 6] = std::array::from_fn(|k| thesis.range(Axis::ALL[k]));
+    for (name, lo, hi) in &r.axes {
+        let axis = Axis::ALL.iter().copied().find(|&a| axis_column(a) == name.trim()).ok_or_else(|| {
+            let known: Vec<&str> = Axis::ALL.iter().map(|&a| axis_column(a)).collect();
+            fail(Kind::Config, format!("axes: unknown axis `{name}`; known: {}", known.join(", ")))
+        })?;
+        let (lo, hi) = pair(&format!("axes[{name}]"), (*lo, *hi))?;
+        ranges[axis.index()] = if axis == Axis::Omega { (lo / 100.0, hi / 100.0) } else { (lo, hi) };
+    }
+    let space = ParameterSpace::new(ranges).map_err(map_err!(Kind::Config, "axes"))?;
+    let grid = space.grid(r.grid).map_err(map_err!(Kind::Config, "grid"))?;
+    let criteria = ScreeningCriteria::new(pair("map_range", r.map_range)?, pair("co_range", r.co_range)?)
+        .map_err(map_err!(Kind::Config, ""))?;
+    let base = Parameters::nominal(net.description());
+    let mut options =
+        SolverOptions { cfl: r.cfl, steady_tolerance: r.tolerance, max_beats: r.beats, ..Default::default() };
+    options.apply_description(net.description());
+    match r.friction.as_deref() {
+        None => {}
+        Some("poiseuille") => options.friction = Friction::Poiseuille,
+        Some("zielke") => options.friction = Friction::Zielke,
+        Some(o) => return Err(fail(Kind::Config, format!("friction must be \"poiseuille\" or \"zielke\", not {o:?}"))),
+    }
+    match r.wall.as_deref() {
+        None => {}
+        Some("elastic") => options.wall = Wall::Elastic,
+        Some("viscoelastic") => {
+            options.wall = Wall::Viscoelastic(sphygmo::kernels::creep::CreepParameters::thesis())
+        }
+        Some(o) => return Err(fail(Kind::Config, format!("wall must be \"elastic\" or \"viscoelastic\", not {o:?}"))),
+    }
+    let physics = LibraryPhysics::from_options(&options).map_err(map_err!(Kind::Library, ""))?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(r.threads)
+        .build()
+        .map_err(map_err!(Kind::Library, "cannot start the screening's threads"))?;
+    let screening = pool
+        .install(|| screen(net, &base, &grid, criteria, &LumpedOptions::default(), &|| {}))
+        .map_err(map_err!(Kind::Library, "the screening cannot run"))?;
+    let points: Vec<LibraryPoint> =
+        screening.kept().iter().map(|k| LibraryPoint { index: k.index, point: k.point }).collect();
+    Ok(LibraryHeader::new(net, physics, &space, r.grid, criteria, &FeatureOptions::default(), points))
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// The folder
+
+fn run_path(dir: &Path, index: usize) -> PathBuf {
+    dir.join("runs").join(format!("point-{index:04}.json"))
+}
+
+/// Write a file whole: a temporary name beside it (`.NAME.partial-PID-N`, which the CLI's build cleans up), then
+/// a rename.
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Fail> {
+    static COUNTER: AtomicUsize = AtomicUsize::new(0);
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = path.with_file_name(format!(
+        ".{name}.partial-{}-{}",
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    ));
+    let shown = path.display().to_string();
+    std::fs::write(&tmp, bytes).map_err(map_err!(Kind::Library, &format!("cannot write {shown}")))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        because(Kind::Library, &format!("cannot write {shown}"))(&e)
+    })
+}
+
+/// Read a library folder: the header and every run file; a run file that is not a whole run of its point is set
+/// aside in `rejected`, not an error.
+pub fn read(dir: &Path) -> Result<Library, Fail> {
+    let path = dir.join("library.json");
+    let shown = path.display().to_string();
+    let bytes = match std::fs::read(&path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(fail(Kind::Library, format!("cannot read {shown} (is {} a library?)", dir.display())))
+        }
+        Err(e) => return Err(because(Kind::Library, &format!("cannot read {shown}"))(&e)),
+    };
+    let header: LibraryHeader = serde_json::from_slice(&bytes)
+        .map_err(map_err!(Kind::Library, &format!("{shown} is not a library header (corrupt or cut short)")))?;
+    header.check_format().map_err(map_err!(Kind::Library, &shown))?;
+    let mut files = Vec::new();
+    for p in &header.points {
+        let path = run_path(dir, p.index);
+        match std::fs::read(&path) {
+            Ok(bytes) => files.push((p.index, bytes)),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(because(Kind::Library, &format!("cannot read {}", path.display()))(&e)),
+        }
+    }
+    Library::from_run_files(header, files).map_err(map_err!(Kind::Library, &format!("library {}", dir.display())))
+}
+
+fn rejected_warnings(dir: &Path, library: &Library) -> Vec<String> {
+    library
+        .rejected
+        .iter()
+        .map(|r| format!("{} {}: set aside, to be run again", run_path(dir, r.index).display(), r.problem))
+        .collect()
+}
+
+/// An open library folder being built.
+pub struct Folder {
+    pub dir: PathBuf,
+    pub header: LibraryHeader,
+    pub identity: String,
+}
+
+/// Open (or create) the folder for a build with `header`: an existing header must be the same library (else the
+/// first difference is the error); returns the points still to run and warnings about run files set aside.
+pub fn begin(dir: &Path, header: LibraryHeader) -> Result<(Folder, Vec<LibraryPoint>, Vec<String>), Fail> {
+    let header_path = dir.join("library.json");
+    if dir.exists() && !dir.is_dir() {
+        return Err(fail(Kind::Library, format!("{} is a file, not a folder", dir.display())));
+    }
+    if dir.is_dir() && !header_path.exists() {
+        let foreign: Vec<String> = std::fs::read_dir(dir)
+            .map_err(map_err!(Kind::Library, &format!("cannot read {}", dir.display())))?
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| !matches!(n.as_str(), "runs" | ".lock" | "manifest.json") && !n.starts_with(".sphygmo"))
+            .collect();
+        if !foreign.is_empty() {
+            return Err(fail(
+                Kind::Library,
+                format!(
+                    "{} holds other files ({}) and no library.json: a library needs a folder of its own",
+                    dir.display(),
+                    foreign.iter().take(5).cloned().collect::<Vec<_>>().join(", ")
+                ),
+            ));
+        }
+    }
+    std::fs::create_dir_all(dir.join("runs"))
+        .map_err(map_err!(Kind::Library, &format!("cannot create {}", dir.display())))?;
+    if header_path.exists() {
+        let existing = read(dir)?;
+        existing.header.compatible(&header).map_err(map_err!(
+            Kind::Library,
+            &format!("cannot resume {}: use another folder, or the same options", dir.display())
+        ))?;
+    } else {
+        let text = serde_json::to_string_pretty(&header).expect("a header serializes") + "\n";
+        write_atomic(&header_path, text.as_bytes())?;
+    }
+    let existing = read(dir)?;
+    let warnings = rejected_warnings(dir, &existing);
+    let done: Vec<usize> = existing.runs.iter().map(|r| r.index).collect();
+    let todo: Vec<LibraryPoint> = header.points.iter().filter(|p| !done.contains(&p.index)).copied().collect();
+    let identity = header.identity();
+    Ok((Folder { dir: dir.to_path_buf(), header, identity }, todo, warnings))
+}
+
+impl Folder {
+    /// Write one finished run (checked to be a run of one of this library's points).
+    pub fn write_run(&self, mut run: LibraryRun) -> Result<(), Fail> {
+        run.library = Some(self.identity.clone());
+        let text = serde_json::to_string(&run).expect("a run serializes") + "\n";
+        self.header.read_run(run.index, text.as_bytes()).map_err(|p| {
+            fail(Kind::Library, format!("the run of grid point {} does not belong in this library: it {p}", run.index))
+        })?;
+        write_atomic(&run_path(&self.dir, run.index), text.as_bytes())
+    }
+}
+
+/// Run one point of a library (the reduced distributed model), as every build does. `network` must be the
+/// header's (by content).
+pub fn run_one(network: &Network, header: &LibraryHeader, point: LibraryPoint) -> Result<LibraryRun, Fail> {
+    header.check_network(network).map_err(map_err!(Kind::Library, ""))?;
+    if !header.points.iter().any(|p| *p == point) {
+        return Err(fail(Kind::Library, format!("grid point {} is not one of the library's points", point.index)));
+    }
+    let base = Parameters::nominal(network.description());
+    let mut run = run_point(network, &base, &header.physics, &header.features.options(), point);
+    run.library = Some(header.identity());
+    Ok(run)
+}
+
+/// The native build: `threads` runs at a time, each written as it finishes.
+pub fn build_native(network: &Network, folder: &Folder, todo: &[LibraryPoint], threads: usize) -> Result<usize, Fail> {
+    if threads == 0 || threads > 256 {
+        return Err(fail(Kind::Config, format!("threads must lie in 1..=256, got {threads}")));
+    }
+    let next = AtomicUsize::new(0);
+    let error: Mutex<Option<Fail>> = Mutex::new(None);
+    let ran = AtomicUsize::new(0);
+    std::thread::scope(|s| {
+        for _ in 0..threads {
+            s.spawn(|| loop {
+                if error.lock().expect("not poisoned").is_some() {
+                    break;
+                }
+                let i = next.fetch_add(1, Ordering::SeqCst);
+                let Some(&p) = todo.get(i) else { break };
+                let written = run_one(network, &folder.header, p).and_then(|run| folder.write_run(run));
+                if let Err(e) = written {
+                    *error.lock().expect("not poisoned") = Some(e);
+                    break;
+                }
+                ran.fetch_add(1, Ordering::SeqCst);
+            });
+        }
+    });
+    match error.into_inner().expect("not poisoned") {
+        Some(e) => Err(Fail { message: format!("the library build stopped (finished runs are kept): {}", e.message), ..e }),
+        None => Ok(ran.into_inner()),
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Estimation
+
+/// What `sphygmo.estimate` asks for (the CLI's `estimate` options).
+pub struct EstimateRequest {
+    pub site: String,
+    pub fixed: Vec<(String, f64)>,
+    pub features: Option<Vec<String>>,
+    pub starts: usize,
+    pub wave_speed_cm_s: Option<f64>,
+    pub height_cm: Option<f64>,
+}
+
+fn axis_flag(axis: Axis) -> (&'static str, &'static str) {
+    match axis {
+        Axis::HeartRate => ("hr", "bpm"),
+        Axis::ElvMax => ("elv_max", "mmHg/ml"),
+        Axis::Edv => ("edv", "ml"),
+        Axis::Omega => ("omega", "fraction of the cycle"),
+        Axis::Cvp => ("cvp", "mmHg"),
+        Axis::Svr => ("svr", "PRU"),
+    }
+}
+
+/// As `sphygmo estimate --json` on a pulse given as samples (mmHg every `dt` s).
+pub fn estimate(library: &Library, net: &Network, pressure: &[f64], dt: f64, r: &EstimateRequest) -> Result<String, Fail> {
+    let mut warnings: Vec<serde_json::Value> = Vec::new();
+    let mut warn = |kind: &str, message: String| warnings.push(json!({"kind": kind, "message": message}));
+    if let Some(w) = library_completeness(library) {
+        warn(w.kind(), format!("library: {w}"));
+    }
+    library.header.check_network(net).map_err(map_err!(Kind::Library, "pass the library's own network"))?;
+    let features: Vec<Feature> = match &r.features {
+        None => THESIS_FEATURES.to_vec(),
+        Some(names) => {
+            let mut out = Vec::new();
+            for f in names {
+                let feature = Feature::parse(f).ok_or_else(|| {
+                    let known: Vec<&str> = Feature::ALL.iter().map(|f| f.name()).collect();
+                    fail(Kind::Config, format!("features: unknown feature `{f}`; known: {}", known.join(", ")))
+                })?;
+                if out.contains(&feature) {
+                    return Err(fail(Kind::Config, format!("features: `{f}` is given twice")));
+                }
+                out.push(feature);
+            }
+            out
+        }
+    };
+    if r.starts == 0 || r.starts > 100 {
+        return Err(fail(Kind::Config, format!("starts must lie in 1..=100, got {}", r.starts)));
+    }
+    let mut fixed: [Option<f64>; 6] = [None; 6];
+    for (name, value) in &r.fixed {
+        let axis = Axis::ALL.iter().copied().find(|&a| axis_flag(a).0 == name.trim()).ok_or_else(|| {
+            let known: Vec<&str> = Axis::ALL.iter().map(|&a| axis_flag(a).0).collect();
+            fail(Kind::Parameter, format!("fix: unknown parameter `{name}`; the estimation parameters are {}", known.join(", ")))
+        })?;
+        if fixed[axis.index()].is_some() {
+            return Err(fail(Kind::Parameter, format!("fix: `{name}` is fixed twice")));
+        }
+        fixed[axis.index()] = Some(if axis == Axis::ElvMax { mmhg_per_ml_to_cgs(*value) } else { *value });
+    }
+    let scaling = match (r.wave_speed_cm_s, r.height_cm) {
+        (None, None) => None,
+        (Some(c), Some(l)) => {
+            let rho = net.description().blood.density_g_cm3;
+            Some((Scaling::new(c, l, rho).map_err(map_err!(Kind::Config, ""))?, Scaling::model(rho)))
+        }
+        _ => return Err(fail(Kind::Config, "wave_speed_cm_s and height_cm go together (the scales c0 and L)")),
+    };
+    if let Some((patient, model)) = &scaling {
+        let given = EstimationPoint::from_array(std::array::from_fn(|k| fixed[k].unwrap_or(1.0)));
+        let moved = patient.point_to(&given, model).to_array();
+        for k in 0..6 {
+            fixed[k] = fixed[k].map(|_| moved[k]);
+        }
+    }
+    if !(dt.is_finite() && dt > 0.0 && dt <= sphygmo::analysis::record::MAX_STEP_S) {
+        return Err(fail(Kind::Analysis, format!("estimate: dt = {dt} s must be a sampling interval in (0, 0.05] s")));
+    }
+    if pressure.len() < 16 {
+        return Err(fail(Kind::Analysis, format!("estimate: the pulse has {} samples, need at least 16", pressure.len())));
+    }
+    check_pressure_mmhg("pressure", pressure).map_err(map_err!(Kind::Analysis, "estimate"))?;
+    let options = library.header.features.options();
+    let beats = detect_beats(pressure, dt, &options.beats).map_err(map_err!(Kind::Analysis, "estimate"))?;
+    let set = features_of_beats(pressure, dt, &beats, &options).map_err(map_err!(Kind::Analysis, "estimate"))?;
+    for b in assess_beats(pressure, dt, &beats) {
+        warn("beats", b.to_string());
+    }
+    if let Some(m) = small_pulse_pressure(set.mean.pulse_pressure) {
+        warn("small_pulse_pressure", m);
+    }
+    let mut measured = feature_values(&features, &set.mean).map_err(map_err!(Kind::Estimation, ""))?;
+    if let Some((patient, model)) = &scaling {
+        for (f, v) in features.iter().zip(measured.iter_mut()) {
+            *v = patient.feature_to(*f, *v, model);
+        }
+    }
+    let surrogates = Surrogates::build(library, &r.site, &features, ShepardOptions { nq: None, nw: None })
+        .map_err(map_err!(Kind::Estimation, ""))?;
+    let inversion = InversionOptions { starts: r.starts, ..InversionOptions::default() };
+    let estimate = invert(&surrogates, &measured, &fixed, &inversion).map_err(map_err!(Kind::Estimation, ""))?;
+    for a in assess(&surrogates, &measured, &fixed, &estimate) {
+        warn(a.kind(), a.to_string());
+    }
+    let point = match &scaling {
+        Some((patient, model)) => model.point_to(&estimate.point, patient),
+        None => estimate.point,
+    };
+    let params: serde_json::Map<String, serde_json::Value> = Axis::ALL
+        .iter()
+        .map(|&a| {
+            let v = point.get(a);
+            let v = if a == Axis::ElvMax { cgs_to_mmhg_per_ml(v) } else { v };
+            (axis_flag(a).0.to_string(), json!({"value": v, "unit": axis_flag(a).1, "fixed": fixed[a.index()].is_some()}))
+        })
+        .collect();
+    let feats: Vec<serde_json::Value> = features
+        .iter()
+        .zip(&measured)
+        .zip(&estimate.predicted)
+        .map(|((f, m), p)| json!({"feature": f.name(), "measured": m, "surrogate": p}))
+        .collect();
+    Ok(json!({
+        "site": r.site,
+        "beats": set.beats.len(),
+        "parameters": params,
+        "features": feats,
+        "misfit": estimate.misfit,
+        "evaluations": estimate.evaluations,
+        "model_scale": scaling.is_some(),
+        "library_runs": surrogates.runs(),
+        "warnings": warnings,
+    })
+    .to_string())
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Python
+
+fn header_from(text: &str) -> Result<LibraryHeader, Fail> {
+    let h: LibraryHeader = serde_json::from_str(text).map_err(map_err!(Kind::Library, "not a library header"))?;
+    h.check_format().map_err(map_err!(Kind::Library, ""))?;
+    Ok(h)
+}
+
+/// Screen the space and make the header of a library (JSON), without running anything.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (network, *, grid=4, map_range=(50.0, 90.0), co_range=(50.0, 110.0), axes=Vec::new(),
+                    friction=None, wall=None, tolerance=0.001, beats=40, cfl=0.9, threads=1))]
+fn library_plan(
+    py: Python<'_>,
+    network: &PyNetwork,
+    grid: usize,
+    map_range: (f64, f64),
+    co_range: (f64, f64),
+    axes: Vec<(String, f64, f64)>,
+    friction: Option<String>,
+    wall: Option<String>,
+    tolerance: f64,
+    beats: usize,
+    cfl: f64,
+    threads: usize,
+) -> PyResult<String> {
+    let r = PlanRequest { grid, map_range, co_range, axes, friction, wall, tolerance, beats, cfl, threads };
+    let net = network.inner.clone();
+    let header = py.detach(move || plan(&net, &r))?;
+    Ok(serde_json::to_string_pretty(&header).expect("a header serializes"))
+}
+
+/// A library folder open for a build.
+#[pyclass(name = "LibraryFolder", module = "sphygmo._native", frozen)]
+struct PyFolder {
+    folder: Arc<Folder>,
+}
+
+#[pymethods]
+impl PyFolder {
+    /// Write one run (JSON, as `run_point` returns it) into the folder.
+    fn write_run(&self, run_json: &str) -> PyResult<()> {
+        let run: LibraryRun = serde_json::from_str(run_json).map_err(map_err!(Kind::Library, "not a library run"))?;
+        Ok(self.folder.write_run(run)?)
+    }
+
+    /// Run `points` (JSON list) here, `threads` at a time, writing each as it finishes; returns how many ran.
+    fn build_native(&self, py: Python<'_>, network: &PyNetwork, points_json: &str, threads: usize) -> PyResult<usize> {
+        let todo: Vec<LibraryPoint> =
+            serde_json::from_str(points_json).map_err(map_err!(Kind::Library, "not a list of library points"))?;
+        let (net, folder) = (network.inner.clone(), self.folder.clone());
+        Ok(py.detach(move || build_native(&net, &folder, &todo, threads))?)
+    }
+
+    #[getter]
+    fn path(&self) -> PathBuf {
+        self.folder.dir.clone()
+    }
+}
+
+/// Open (or create) a library folder for a build: (folder, points still to run as JSON, warnings).
+#[pyfunction]
+fn library_begin(dir: PathBuf, header_json: &str) -> PyResult<(PyFolder, String, Vec<String>)> {
+    let header = header_from(header_json)?;
+    let (folder, todo, warnings) = begin(&dir, header)?;
+    Ok((PyFolder { folder: Arc::new(folder) }, serde_json::to_string(&todo).expect("points serialize"), warnings))
+}
+
+/// Run one point of a library: (network JSON, header JSON, point JSON) → run JSON. What a Dask worker calls.
+#[pyfunction]
+fn library_run_point(py: Python<'_>, network_json: &str, header_json: &str, point_json: &str) -> PyResult<String> {
+    let net = crate::bind::from_json(network_json)?;
+    let header = header_from(header_json)?;
+    let point: LibraryPoint = serde_json::from_str(point_json).map_err(map_err!(Kind::Library, "not a library point"))?;
+    let run = py.detach(move || run_one(&net, &header, point))?;
+    Ok(serde_json::to_string(&run).expect("a run serializes"))
+}
+
+/// Read a library folder: (header JSON, runs JSON, warnings about run files set aside).
+#[pyfunction]
+fn library_open(dir: PathBuf) -> PyResult<(String, String, Vec<String>)> {
+    let library = read(&dir)?;
+    let warnings = rejected_warnings(&dir, &library)
+        .into_iter()
+        .map(|w| w.replace("set aside, to be run again", "left out (a build with the library's options runs it again)"))
+        .collect();
+    Ok((
+        serde_json::to_string(&library.header).expect("a header serializes"),
+        serde_json::to_string(&library.runs).expect("runs serialize"),
+        warnings,
+    ))
+}
+
+/// How complete a library folder is (JSON of `Completeness`).
+#[pyfunction]
+fn library_completeness_json(dir: PathBuf) -> PyResult<String> {
+    let library = read(&dir)?;
+    Ok(serde_json::to_string(&library.completeness()).expect("serializes"))
+}
+
+/// Estimate the six parameters of a pulse from a library folder (JSON as `sphygmo estimate --json`).
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (dir, network, pressure, dt, *, site="radial".to_string(), fixed=Vec::new(), features=None,
+                    starts=6, wave_speed_cm_s=None, height_cm=None))]
+fn estimate_from(
+    py: Python<'_>,
+    dir: PathBuf,
+    network: &PyNetwork,
+    pressure: PyReadonlyArray1<'_, f64>,
+    dt: f64,
+    site: String,
+    fixed: Vec<(String, f64)>,
+    features: Option<Vec<String>>,
+    starts: usize,
+    wave_speed_cm_s: Option<f64>,
+    height_cm: Option<f64>,
+) -> PyResult<String> {
+    let p = pressure.as_array().to_vec();
+    if let Some((i, v)) = p.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(fail(Kind::Analysis, format!("estimate: pressure sample {i} is not a finite number ({v})")).into());
+    }
+    let r = EstimateRequest { site, fixed, features, starts, wave_speed_cm_s, height_cm };
+    let net = network.inner.clone();
+    let out = py.detach(move || read(&dir).and_then(|library| estimate(&library, &net, &p, dt, &r)))?;
+    Ok(out)
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyFolder>()?;
+    m.add_function(wrap_pyfunction!(library_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(library_begin, m)?)?;
+    m.add_function(wrap_pyfunction!(library_run_point, m)?)?;
+    m.add_function(wrap_pyfunction!(library_open, m)?)?;
+    m.add_function(wrap_pyfunction!(library_completeness_json, m)?)?;
+    m.add_function(wrap_pyfunction!(estimate_from, m)?)?;
+    Ok(())
+}
