@@ -84,13 +84,16 @@ class Network:
         return cls(_native.Network.standard())
 
     @classmethod
-    def from_toml(cls, text: str) -> "Network":
-        """A network from a TOML description (``sphygmo network export`` prints a complete example).
+    def from_toml(cls, text: "str | bytes") -> "Network":
+        """A network from a TOML description (``sphygmo network export`` prints a complete example), as text or as
+        a file's bytes.
 
         Raises :class:`NetworkError` naming every problem (element and field) if it does not parse or validate.
         """
+        if isinstance(text, (bytes, bytearray)):
+            return cls(_native.Network.from_toml_bytes(bytes(text)))
         if not isinstance(text, str):
-            raise TypeError(f"from_toml takes the description's text (str), not {type(text).__name__}")
+            raise TypeError(f"from_toml takes the description's text (str or bytes), not {type(text).__name__}")
         return cls(_native.Network.from_toml(text))
 
     @classmethod

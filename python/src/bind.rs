@@ -86,6 +86,11 @@ pub fn from_toml(text: &str) -> Result<Network, Fail> {
     Network::from_toml(text).map_err(map_err!(Kind::Network, ""))
 }
 
+pub fn from_toml_bytes(bytes: &[u8]) -> Result<Network, Fail> {
+    let d = sphygmo::network::parse_toml_bytes(bytes).map_err(map_err!(Kind::Network, ""))?;
+    Network::new(d).map_err(map_err!(Kind::Network, ""))
+}
+
 pub fn from_json(text: &str) -> Result<Network, Fail> {
     let d: sphygmo::network::NetworkDescription =
         serde_json::from_str(text).map_err(map_err!(Kind::Network, "not a network description (JSON)"))?;

@@ -39,6 +39,12 @@ impl PyNetwork {
         Ok(PyNetwork { inner: Arc::new(bind::from_toml(text)?) })
     }
 
+    /// A network from a description in TOML given as bytes (a file's contents; invalid UTF-8 is named by line).
+    #[staticmethod]
+    fn from_toml_bytes(bytes: &[u8]) -> PyResult<PyNetwork> {
+        Ok(PyNetwork { inner: Arc::new(bind::from_toml_bytes(bytes)?) })
+    }
+
     /// A network from its description as JSON (what `to_json` writes; used to ship a network to Dask workers).
     #[staticmethod]
     fn from_json(text: &str) -> PyResult<PyNetwork> {
