@@ -3,13 +3,12 @@
 //! their converged windows and with the recursive sums of exponentials, in one process; the two runs' wall times,
 //! their ratio, and how far their site pressures differ over the last beat.
 
-use crate::simulate_cmd::{parameters_from, site_probes};
-use anyhow::{bail, Context, Result};
+use crate::simulate_cmd::flag_error;
+use anyhow::{anyhow, bail, Context, Result};
 use clap::Args;
-use sphygmo::network::standard_case;
-use sphygmo::solver::{MemoryKind, Model, RunResult, Simulation, SolverOptions};
+use sphygmo::solver::{MemoryKind, RunResult};
+use sphygmo::{Network, Simulation};
 use std::process::ExitCode;
-use std::time::Instant;
 
 #[derive(Args)]
 pub struct BenchArgs {
@@ -35,15 +34,16 @@ struct Timed {
 }
 
 fn run(memory: MemoryKind, beats: usize) -> Result<Timed> {
-    let net = standard_case();
-    let params = parameters_from(&net, &[])?;
-    let probes = site_probes(&net, &[])?;
-    let options =
-        SolverOptions { memory, min_beats: beats, max_beats: beats, steady_tolerance: 0.0, ..Default::default() };
-    let mut sim = Simulation::new(Model::new(&net, &params, options));
-    let started = Instant::now();
-    let result = sim.run(&probes, &mut ()).context("the benchmark run stopped")?;
-    Ok(Timed { result, seconds: started.elapsed().as_secs_f64() })
+    let net = Network::standard();
+    // Exactly `beats` beats: the steady-state test cannot stop a run before its least number of beats.
+    let sim = Simulation::builder(&net)
+        .memory(memory)
+        .beats(beats)
+        .min_beats(beats)
+        .build()
+        .map_err(|e| anyhow!(flag_error(&e)))?;
+    let outcome = sim.run().context("the benchmark run stopped")?;
+    Ok(Timed { seconds: outcome.summary.wall_seconds, result: outcome.run })
 }
 
 pub fn run_bench(args: BenchArgs) -> Result<ExitCode> {

@@ -30,15 +30,20 @@
 use crate::import_cmd::load_openbf;
 use crate::output::{command_line, InputRecord, OutputSet};
 use crate::plot::{line_plot, Panel, Series};
+use crate::simulate_cmd::flag_error;
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use sphygmo::network::Network;
-use sphygmo::solver::{Model, Parameters, Probe, RunResult, Simulation, SolverOptions};
+use sphygmo::solver::{Probe, RunResult};
 use sphygmo::units::DYN_CM2_PER_MMHG;
+use sphygmo::verify::boileau::{
+    best_shift, radial_compliance_mm_per_kpa, relative_errors, shifted, with_paper_walls, Cycle, PaperWall,
+    KPA_TO_MMHG, MEASURES,
+};
+use sphygmo::{Simulation, SimulationBuilder};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
 
 #[derive(Subcommand)]
 pub enum BenchmarkCommand {
@@ -91,21 +96,6 @@ pub enum Walls {
 pub enum Align {
     Fv,
     None,
-}
-
-/// The circular shift s (samples, |s| ≤ 200) for which x[(i − s) mod n] best matches r[i] in RMS.
-fn best_shift(x: &[f64], r: &[f64]) -> isize {
-    let n = x.len().min(r.len());
-    let rms = |s: isize| -> f64 {
-        (0..n).map(|i| (x[(i as isize - s).rem_euclid(n as isize) as usize] - r[i]).powi(2)).sum::<f64>()
-    };
-    (-200..=200).min_by(|&a, &b| rms(a).total_cmp(&rms(b))).unwrap_or(0)
-}
-
-fn shifted(c: &Cycle, s: isize) -> Cycle {
-    let n = c.p.len() as isize;
-    let pick = |v: &[f64]| (0..n).map(|i| v[(i - s).rem_euclid(n) as usize]).collect();
-    Cycle { p: pick(&c.p), q: pick(&c.q), dr: if c.dr.is_empty() { Vec::new() } else { pick(&c.dr) } }
 }
 
 #[derive(Args)]
@@ -171,20 +161,6 @@ struct CaseSpec {
     paper_walls: &'static [PaperWall],
 }
 
-/// A vessel wall of the paper's 1-D configuration: lumen radius r_d and wall thickness h at the diastolic reference
-/// pressure P_d, with the Laplace law P = P_d + β(√A − √A_d), β = (4/3)√π E h / A_d.
-///
-/// These are the values the paper's 1-D results obey: the FV files' radius change is zero at P = P_d (their first
-/// row) and its slope dr/dP equals 3r_d²/(4Eh) to five digits (0.10750 and 0.05357 mm/kPa in B4, 0.032143 in B2,
-/// 0.22500 in B3), and the zero-pressure radius r_d − P_d·3r_d²/(4Eh) is openBF's R0 to 0.01 mm. openBF's h0 is not
-/// the matching zero-pressure thickness h(r0/r_d)², so its β is stiffer by 1.0 % (B3), 2.6 % (B2) and 12 % (B4).
-struct PaperWall {
-    label: &'static str,
-    radius_mm: f64,
-    thickness_mm: f64,
-    reference_kpa: f64,
-}
-
 const CASES: &[CaseSpec] = &[
     CaseSpec {
         key: "cca",
@@ -227,30 +203,6 @@ const CASES: &[CaseSpec] = &[
     },
 ];
 
-/// One cycle of pressure (mmHg) and flow (ml/s) at 1 ms, and the radius change (mm) where the file has it.
-#[derive(Clone)]
-struct Cycle {
-    p: Vec<f64>,
-    q: Vec<f64>,
-    dr: Vec<f64>,
-}
-
-/// The least-squares slope of the radius change against pressure (mm/kPa): the wall's radial compliance. For the
-/// Laplace law r = r0 + (P − P0)/(β√π), a constant.
-fn radial_compliance_mm_per_kpa(c: &Cycle) -> Option<f64> {
-    if c.dr.len() != c.p.len() || c.p.is_empty() {
-        return None;
-    }
-    let n = c.p.len() as f64;
-    let p: Vec<f64> = c.p.iter().map(|x| x / KPA_TO_MMHG).collect();
-    let (mp, md) = (p.iter().sum::<f64>() / n, c.dr.iter().sum::<f64>() / n);
-    let sxy: f64 = p.iter().zip(&c.dr).map(|(x, y)| (x - mp) * (y - md)).sum();
-    let sxx: f64 = p.iter().map(|x| (x - mp).powi(2)).sum();
-    (sxx > 0.0).then(|| sxy / sxx)
-}
-
-const KPA_TO_MMHG: f64 = 1e4 / DYN_CM2_PER_MMHG;
-
 /// Read a reference file (t s, P kPa, Q ml/s, ...) and take its last complete cycle of `n` samples.
 fn read_reference(path: &Path, n: usize) -> Result<Cycle> {
     let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
@@ -284,101 +236,26 @@ fn read_reference(path: &Path, n: usize) -> Result<Cycle> {
     Ok(Cycle { p: p[start..start + n].to_vec(), q: q[start..start + n].to_vec(), dr })
 }
 
-const MEASURES: [&str; 8] = ["P RMS", "P MAX", "P SYS", "P DIAS", "Q RMS", "Q MAX", "Q SYS", "Q DIAS"];
-
-/// The eight relative errors (percent) of `x` against the reference `r`, in [`MEASURES`] order.
-fn errors(x: &Cycle, r: &Cycle) -> [f64; 8] {
-    let n = r.p.len().min(x.p.len()) as f64;
-    let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
-    let pairs = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(a, b)| (*a, *b)).collect::<Vec<_>>();
-    let pp = pairs(&x.p, &r.p);
-    let qq = pairs(&x.q, &r.q);
-    let qmax = max(&r.q);
-    let p_rms = (pp.iter().map(|(a, b)| ((a - b) / b).powi(2)).sum::<f64>() / n).sqrt();
-    let p_max = pp.iter().map(|(a, b)| ((a - b) / b).abs()).fold(0.0, f64::max);
-    let p_sys = ((max(&x.p) - max(&r.p)) / max(&r.p)).abs();
-    let p_dias = ((min(&x.p) - min(&r.p)) / min(&r.p)).abs();
-    let q_rms = (qq.iter().map(|(a, b)| ((a - b) / qmax).powi(2)).sum::<f64>() / n).sqrt();
-    let q_max = qq.iter().map(|(a, b)| ((a - b) / qmax).abs()).fold(0.0, f64::max);
-    let q_sys = ((max(&x.q) - qmax) / qmax).abs();
-    let q_dias = ((min(&x.q) - min(&r.q)) / qmax).abs();
-    [p_rms, p_max, p_sys, p_dias, q_rms, q_max, q_sys, q_dias].map(|e| 100.0 * e)
-}
-
-/// Solver options for an imported network: openBF's CFL, the description's physics, 1 ms samples, and a start at
-/// the mean pressure the terminals impose on the mean inflow (so that the windkessels need few cycles to charge).
-fn options_for(net: &Network, cfl: f64, control: &RunControl) -> SolverOptions {
+/// A run of an imported network: openBF's CFL, the description's physics, 1 ms samples, and a start at the mean
+/// pressure the terminals impose on the mean inflow (so that the windkessels need few cycles to charge).
+fn simulation_for<'n>(net: &'n Network, cfl: f64, control: &RunControl) -> SimulationBuilder<'n> {
     let d = net.description();
-    let mut options = SolverOptions {
-        cfl,
-        min_beats: 3,
-        max_beats: control.max_cycles,
-        steady_tolerance: control.tolerance,
-        sample_interval_s: 1e-3,
-        ..Default::default()
-    };
-    options.apply_description(d);
+    let mut builder = Simulation::builder(net)
+        .cfl(cfl)
+        .min_beats(control.max_cycles.min(3))
+        .beats(control.max_cycles)
+        .tolerance(control.tolerance)
+        .sample_interval_s(1e-3)
+        .sites(false);
     if let Some(inlet) = &d.inlet {
         let q_mean = inlet.flow_ml_s.iter().sum::<f64>() / inlet.flow_ml_s.len() as f64;
         let conductance: f64 = net.terminals().iter().map(|t| 1.0 / (t.z0_cgs + t.resistance_cgs)).sum();
         if conductance.is_finite() && conductance > 0.0 {
-            options.initial_pressure_mmhg = d.reference.venous_pressure_mmhg + q_mean / conductance / DYN_CM2_PER_MMHG;
+            builder = builder
+                .initial_pressure_mmhg(d.reference.venous_pressure_mmhg + q_mean / conductance / DYN_CM2_PER_MMHG);
         }
     }
-    options
-}
-
-/// Replace the imported walls by the paper's: the same Laplace law written about P = 0 (sphygmo's reference
-/// pressure for imported networks, openBF's Pext), with the zero-pressure radius r0 = r_d − P_d/(β√π) and the
-/// thickness h·(r0/r_d)², which keep β = (4/3)√π E h / A_d. Returns the network and a line per vessel saying how much
-/// stiffer openBF's YAML wall was.
-fn with_paper_walls(net: Network, walls: &[PaperWall]) -> Result<(Network, String)> {
-    let mut d = net.description().clone();
-    let mut note = String::new();
-    for wall in walls {
-        let Some(seg) = d.segments.iter_mut().find(|s| s.name == wall.label) else {
-            bail!("the benchmark's vessel {} is not in the configuration", wall.label);
-        };
-        let (Some(e), Some(h_yaml)) = (seg.young_modulus_dyn_cm2, seg.wall_thickness_cm) else {
-            bail!("vessel {}: the configuration gives no Young's modulus and wall thickness", wall.label);
-        };
-        let (r_d, h, p_d) = (0.1 * wall.radius_mm, 0.1 * wall.thickness_mm, 1e4 * wall.reference_kpa);
-        let compliance = 3.0 * r_d * r_d / (4.0 * e * h); // dr/dP = 1/(β√π), cm per dyn/cm²
-        let r0 = r_d - p_d * compliance;
-        let r_yaml = (seg.proximal_area_cm2 / std::f64::consts::PI).sqrt();
-        if seg.proximal_area_cm2 != seg.distal_area_cm2 {
-            bail!("vessel {}: the configuration tapers it, but the paper's vessel is uniform", wall.label);
-        }
-        if (r0 / r_yaml - 1.0).abs() > 0.01 {
-            bail!(
-                "vessel {}: the configuration's radius {:.4} mm is not the paper's zero-pressure radius {:.4} mm",
-                wall.label,
-                10.0 * r_yaml,
-                10.0 * r0
-            );
-        }
-        let compliance_yaml = 3.0 * r_yaml * r_yaml / (4.0 * e * h_yaml);
-        let _ = writeln!(
-            note,
-            "  {}: paper wall r {:.2} mm, h {:.3} mm at {:.2} kPa (zero-pressure r0 {:.4} mm, h0 {:.4} mm); openBF's \
-             R0 {:.4} mm, h0 {:.4} mm: β {:+.1} %",
-            wall.label,
-            wall.radius_mm,
-            wall.thickness_mm,
-            wall.reference_kpa,
-            10.0 * r0,
-            10.0 * h * (r0 / r_d).powi(2),
-            10.0 * r_yaml,
-            10.0 * h_yaml,
-            100.0 * (compliance / compliance_yaml - 1.0)
-        );
-        let area = std::f64::consts::PI * r0 * r0;
-        seg.proximal_area_cm2 = area;
-        seg.distal_area_cm2 = area;
-        seg.wall_thickness_cm = Some(h * (r0 / r_d).powi(2));
-    }
-    Ok((Network::new(d)?, note))
+    builder
 }
 
 fn with_grid(mut net: Network, dx_cm: Option<f64>) -> Result<Network> {
@@ -393,12 +270,11 @@ fn with_grid(mut net: Network, dx_cm: Option<f64>) -> Result<Network> {
     Ok(net)
 }
 
-fn run_network(net: &Network, options: SolverOptions, probes: &[Probe]) -> Result<(RunResult, f64)> {
-    let params = Parameters::nominal(net.description());
-    let mut sim = Simulation::new(Model::new(net, &params, options));
-    let started = Instant::now();
-    let result = sim.run(probes, &mut ()).context("the simulation stopped")?;
-    Ok((result, started.elapsed().as_secs_f64()))
+fn run_network(builder: SimulationBuilder<'_>, probes: &[Probe]) -> Result<(RunResult, f64)> {
+    let builder = probes.iter().cloned().fold(builder, |b, p| b.probe(p));
+    let outcome =
+        builder.build().map_err(|e| anyhow::anyhow!(flag_error(&e)))?.run().context("the simulation stopped")?;
+    Ok((outcome.run, outcome.summary.wall_seconds))
 }
 
 pub fn run(cmd: BenchmarkCommand) -> Result<ExitCode> {
@@ -412,7 +288,7 @@ fn run_file(args: RunArgs) -> Result<ExitCode> {
     let (imported, net) = load_openbf(&args.file, args.inlet.as_deref())?;
     args.run.check(args.run.cfl.unwrap_or(imported.solver.cfl))?;
     let net = with_grid(net, args.run.dx_cm)?;
-    let options = options_for(&net, args.run.cfl.unwrap_or(imported.solver.cfl), &args.run);
+    let builder = simulation_for(&net, args.run.cfl.unwrap_or(imported.solver.cfl), &args.run);
     let probes: Vec<Probe> = (0..net.segments().len())
         .map(|s| Probe {
             name: net.segments()[s].name.clone(),
@@ -420,7 +296,7 @@ fn run_file(args: RunArgs) -> Result<ExitCode> {
             position: 0.5 * (net.geometry()[s].nodes() - 1) as f64,
         })
         .collect();
-    let (result, wall) = run_network(&net, options, &probes)?;
+    let (result, wall) = run_network(builder, &probes)?;
     let root = &result.recording.traces[0];
     let (lo, hi) =
         root.pressure_mmhg.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
@@ -482,7 +358,7 @@ fn boileau(args: BoileauArgs) -> Result<ExitCode> {
             }
         };
         let net = with_grid(net, args.run.dx_cm)?;
-        let options = options_for(&net, args.run.cfl.unwrap_or(imported.solver.cfl), &args.run);
+        let builder = simulation_for(&net, args.run.cfl.unwrap_or(imported.solver.cfl), &args.run);
         let probes: Vec<Probe> = spec
             .sites
             .iter()
@@ -495,7 +371,7 @@ fn boileau(args: BoileauArgs) -> Result<ExitCode> {
                 }
             })
             .collect();
-        let (result, wall) = run_network(&net, options, &probes)?;
+        let (result, wall) = run_network(builder, &probes)?;
         not_periodic += usize::from(!result.converged);
         let n = result.recording.time_s.len();
         let _ = writeln!(
@@ -541,8 +417,8 @@ fn boileau(args: BoileauArgs) -> Result<ExitCode> {
                 range(&fv_cycle),
                 range(&reference)
             );
-            let e_ours = errors(&ours, &reference);
-            let e_fv = errors(&fv_cycle, &reference);
+            let e_ours = relative_errors(&ours, &reference);
+            let e_fv = relative_errors(&fv_cycle, &reference);
             for (m, measure) in MEASURES.iter().enumerate() {
                 rows.push(Row { case: spec.key, site, measure, sphygmo: e_ours[m], fv: e_fv[m] });
             }
@@ -610,54 +486,4 @@ fn boileau(args: BoileauArgs) -> Result<ExitCode> {
         return Ok(ExitCode::from(crate::simulate_cmd::EXIT_NOT_CONVERGED));
     }
     Ok(ExitCode::SUCCESS)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use sphygmo::import::openbf;
-
-    /// Benchmark 4's parent vessel as openBF's YAML gives it, alone, with a resistance outlet.
-    fn parent_vessel(r0_m: f64) -> Network {
-        let yaml = format!(
-            "project_name: t\ninlet_file: t.dat\nblood:\n  rho: 1060.0\n  mu: 4.0e-3\nsolver:\n  Ccfl: 0.9\n  \
-             cycles: 10\n  convergence_tolerance: 1.0\nnetwork:\n  - label: parent\n    sn: 1\n    tn: 2\n    \
-             L: 8.6e-2\n    E: 500.0e3\n    R0: {r0_m}\n    h0: 0.9e-3\n    Rt: 0.0\n"
-        );
-        let samples = openbf::parse_inlet("0.0 1e-6\n0.5 2e-6\n1.0 1e-6\n").unwrap();
-        Network::new(openbf::import(&yaml, &samples).unwrap().description).unwrap()
-    }
-
-    /// β of segment 0's Laplace law as the solver holds it (through c0 and A0), and the pressure it gives at area a.
-    fn law(net: &Network) -> (f64, impl Fn(f64) -> f64) {
-        let g = &net.geometry()[0];
-        let rho = net.description().blood.density_g_cm3;
-        let (beta, a0) = (2.0 * rho * g.c0_cm_s[0].powi(2) / g.area0_cm2[0].sqrt(), g.area0_cm2[0]);
-        (beta, move |a: f64| beta * (a.sqrt() - a0.sqrt()))
-    }
-
-    #[test]
-    fn the_paper_wall_passes_through_its_diastolic_point_with_its_compliance() {
-        let wall = PaperWall { label: "parent", radius_mm: 8.6, thickness_mm: 1.032, reference_kpa: 9.4667 };
-        let (net, note) = with_paper_walls(parent_vessel(0.7581e-2), std::slice::from_ref(&wall)).unwrap();
-        let (beta, pressure) = law(&net);
-        // P(A_d) = P_d, and dr/dP = 1/(β√π) = 3 r_d²/(4 E h) = 0.10750 mm/kPa (the FV file's slope).
-        let r_d = 0.86;
-        let p_d = pressure(std::f64::consts::PI * r_d * r_d);
-        assert!((p_d / 9.4667e4 - 1.0).abs() < 1e-9, "P(r_d) = {p_d} dyn/cm²");
-        let mm_per_kpa = 1e4 * 10.0 / (beta * std::f64::consts::PI.sqrt());
-        assert!((mm_per_kpa - 0.107500).abs() < 1e-6, "{mm_per_kpa}");
-        // openBF's h0 = 0.9 mm made β 12.2 % stiffer than this.
-        assert!(note.contains("β +12.2 %"), "{note}");
-    }
-
-    #[test]
-    fn a_paper_wall_for_another_vessel_is_refused() {
-        let wall = PaperWall { label: "parent", radius_mm: 8.6, thickness_mm: 1.032, reference_kpa: 9.4667 };
-        let e = with_paper_walls(parent_vessel(0.6e-2), &[wall]).expect_err("a 6 mm vessel is not the paper's");
-        assert!(e.to_string().contains("not the paper's zero-pressure radius 7.5823 mm"), "{e}");
-        let other = PaperWall { label: "d1", radius_mm: 6.0, thickness_mm: 0.72, reference_kpa: 9.4667 };
-        let e = with_paper_walls(parent_vessel(0.7581e-2), &[other]).expect_err("no vessel d1");
-        assert!(e.to_string().contains("d1 is not in the configuration"), "{e}");
-    }
 }

@@ -188,10 +188,10 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
         bail!("--beats must be at least 2");
     }
     let net = args.network.load()?;
-    let base = Parameters::nominal(net.description());
+    let base = Parameters::nominal(&net);
     let mut options =
         SolverOptions { cfl: args.cfl, steady_tolerance: args.tolerance, max_beats: args.beats, ..Default::default() };
-    args.physics.apply(&mut options, net.description())?;
+    args.physics.apply(&mut options, &net)?;
     let physics = LibraryPhysics::from_options(&options)?;
     let (space, grid, criteria) = args.screened.resolve()?;
     // The arguments checked, the lock before anything reads or writes the folder (and before the screening,

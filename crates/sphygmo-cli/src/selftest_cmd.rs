@@ -65,7 +65,7 @@ pub fn run(args: SelftestArgs) -> Result<ExitCode> {
     }
     let library = load_library(&args.library)?;
     let net = library_network(&args.network, &library)?;
-    let base = Parameters::nominal(net.description());
+    let base = Parameters::nominal(&net);
     let features = args.common.features()?;
     let mut fixed = [false; 6];
     for name in args.fix.iter().filter(|s| !s.trim().is_empty()) {

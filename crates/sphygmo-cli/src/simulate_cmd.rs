@@ -9,16 +9,19 @@ use indicatif::{ProgressBar, ProgressStyle};
 use sphygmo::analysis::beats::BeatOptions;
 use sphygmo::analysis::hemodynamics::{summarize, Hemodynamics};
 use sphygmo::analysis::pwv::foot_to_foot_delay;
+use sphygmo::estimate::space::{set_estimation_parameter, Axis};
 use sphygmo::kernels::creep::CreepParameters;
 use sphygmo::network::Network;
-use sphygmo::solver::{
-    BeatObserver, Friction, MemoryKind, Model, Parameters, Probe, RunResult, Simulation, SolverOptions, Wall,
-    PARAMETERS,
+use sphygmo::simulation::{
+    ConfigError, CFL_RANGE, DEFAULT_REDUCED_EDV_ML, DEFAULT_SET_POINT_MMHG, MAX_BEATS, SET_POINT_RANGE_MMHG,
 };
+use sphygmo::solver::{
+    BeatObserver, Friction, MemoryKind, Parameters, Probe, RunResult, SolverOptions, Wall, PARAMETERS,
+};
+use sphygmo::{RunSummary, Simulation};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Instant;
 
 #[derive(Args)]
 pub struct SimulateArgs {
@@ -117,8 +120,8 @@ pub enum MemoryArg {
 impl PhysicsArgs {
     /// Apply to solver options (after the description's [physics], which the flags override), checking the window
     /// and stride.
-    pub fn apply(&self, options: &mut SolverOptions, description: &sphygmo::network::NetworkDescription) -> Result<()> {
-        options.apply_description(description);
+    pub fn apply(&self, options: &mut SolverOptions, net: &Network) -> Result<()> {
+        options.apply_description(net);
         match self.friction {
             Some(FrictionArg::Poiseuille) => options.friction = Friction::Poiseuille,
             Some(FrictionArg::Zielke) => options.friction = Friction::Zielke,
@@ -159,25 +162,12 @@ pub fn parse_probe(net: &Network, spec: &str) -> Result<Probe> {
     let (id, frac) = spec.split_once(':').with_context(|| format!("probe `{spec}` is not SEGMENT:FRACTION"))?;
     let id: u32 = id.trim().parse().with_context(|| format!("probe `{spec}`: `{id}` is not a segment id"))?;
     let frac: f64 = frac.trim().parse().with_context(|| format!("probe `{spec}`: `{frac}` is not a number"))?;
-    if !(0.0..=1.0).contains(&frac) {
-        bail!("probe `{spec}`: the fraction must lie in [0, 1] (0 = proximal end, 1 = distal end)");
-    }
-    let s = net.segment_index(id).with_context(|| format!("probe `{spec}`: no segment with id {id}"))?;
-    let nodes = net.geometry()[s].nodes();
-    Ok(Probe { name: format!("segment{id}_at{frac}"), segment: s, position: frac * (nodes - 1) as f64 })
+    net.probe_at(id, frac).map_err(|why| anyhow::anyhow!("probe `{spec}`: {why} (0 = proximal end, 1 = distal end)"))
 }
 
 /// The network's named sites as probes, followed by the user's.
 pub fn site_probes(net: &Network, extra: &[String]) -> Result<Vec<Probe>> {
-    let mut probes: Vec<Probe> = net
-        .description()
-        .sites
-        .iter()
-        .map(|site| {
-            let (s, position) = net.site_location(&site.name).expect("validated");
-            Probe { name: site.name.clone(), segment: s, position }
-        })
-        .collect();
+    let mut probes = net.site_probes();
     for spec in extra {
         probes.push(parse_probe(net, spec)?);
     }
@@ -188,47 +178,35 @@ pub fn parameters_from(net: &Network, sets: &[String]) -> Result<Parameters> {
     Ok(reduced_parameters_from(net, sets, false)?.0)
 }
 
-/// EDV (ml) of the reduced model when `--set edv` is not given: about the closed standard case's.
-pub const DEFAULT_REDUCED_EDV_ML: f64 = 130.0;
-
 /// Parameters from `--set`, and the reduced model's EDV. With `reduced`, the estimation parameters of Table 4.6 are
-/// accepted too: `edv` (ml), `cvp` (mmHg, the constant venous pressure: the `pv` slot) and `svr` (PRU, absolute:
-/// svr_scale = svr / the network's peripheral resistance).
+/// accepted too, mapped by [`set_estimation_parameter`]: `edv` (ml), `cvp` (mmHg, the constant venous pressure: the
+/// `pv` slot) and `svr` (PRU, absolute: svr_scale = svr / the network's peripheral resistance). The EDV's range is
+/// checked when the simulation is built.
 pub fn reduced_parameters_from(net: &Network, sets: &[String], reduced: bool) -> Result<(Parameters, f64)> {
-    let mut params = Parameters::nominal(net.description());
+    let mut params = Parameters::nominal(&net);
     let mut edv = DEFAULT_REDUCED_EDV_ML;
-    let network_svr = sphygmo::units::cgs_to_pru(net.peripheral_resistance_cgs());
     for s in sets {
         let (name, value) = s.split_once('=').map(|(n, v)| (n.trim(), v.trim())).unwrap_or((s.as_str(), ""));
         let number = || value.parse::<f64>().with_context(|| format!("--set {s}: `{value}` is not a number"));
-        match name {
-            "edv" | "cvp" | "svr" if !reduced => {
-                bail!("--set {s}: `{name}` is an estimation parameter of the reduced model; add --reduced")
+        let axis = match name {
+            "edv" => Axis::Edv,
+            "cvp" => Axis::Cvp,
+            "svr" => Axis::Svr,
+            _ => {
+                params.set_from_str(s).with_context(|| format!("--set {s}"))?;
+                continue;
             }
-            "edv" => {
-                edv = number()?;
-                if !(20.0..=300.0).contains(&edv) {
-                    bail!("--set {s}: edv = {edv} ml is outside its allowed range [20, 300] ml");
-                }
-            }
-            "cvp" => params.set("pv", number()?).with_context(|| format!("--set {s} (cvp is the pv slot)"))?,
-            "svr" => {
-                let svr = number()?;
-                params.set("svr_scale", svr / network_svr).with_context(|| {
-                    format!(
-                        "--set {s}: svr = {svr} PRU is {:.3} × the network's {network_svr:.3} PRU",
-                        svr / network_svr
-                    )
-                })?;
-            }
-            _ => params.set_from_str(s).with_context(|| format!("--set {s}"))?,
+        };
+        if !reduced {
+            bail!("--set {s}: `{name}` is an estimation parameter of the reduced model; add --reduced");
         }
+        set_estimation_parameter(net, &mut params, &mut edv, axis, number()?).with_context(|| format!("--set {s}"))?;
     }
     Ok((params, edv))
 }
 
 pub fn list_params(net: &Network) -> String {
-    let nominal = Parameters::nominal(net.description());
+    let nominal = Parameters::nominal(&net);
     // The limits are printed exactly as `--set` checks them (shortest round-trip form): a printed bound is accepted.
     let mut out = format!("{:<16} {:<8} {:>10} {:>20} {:>20}  meaning\n", "name", "unit", "nominal", "min", "max");
     for p in PARAMETERS {
@@ -255,70 +233,53 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode> {
     if args.plot && args.out.is_none() {
         bail!("--plot needs --out DIR to write the plots into");
     }
-    let (lo, hi) = crate::benchmark_cmd::CFL_RANGE;
-    if !(args.cfl >= lo && args.cfl <= hi) {
-        bail!("--cfl must lie in [{lo}, {hi}], got {}", args.cfl);
-    }
-    if args.beats == 0 {
-        bail!("--beats must be at least 1");
-    }
-    if !(args.tolerance > 0.0 && args.tolerance < 1.0) {
-        bail!("--tolerance must lie in (0, 1) (a fraction of pulse pressure), got {}", args.tolerance);
-    }
-    if args.set_point.is_some() && !args.baroreflex {
-        bail!("--set-point needs --baroreflex");
-    }
-    if net.description().inlet.is_some() && (args.baroreflex || args.reduced) {
-        bail!(
-            "{} needs a network driven by a [heart]: this one is driven by a prescribed inflow ([inlet])",
-            if args.baroreflex { "--baroreflex" } else { "--reduced" }
-        );
-    }
     let (params, edv) = reduced_parameters_from(&net, &args.set, args.reduced)?;
     let probes = site_probes(&net, &args.probes)?;
     unique_prefixes(probes.iter().map(|p| p.name.as_str()))?;
     let n_user = probes.len();
-    // The output folder is checked before the run, not after it.
-    let mut out = args.out.as_deref().map(OutputSet::prepare).transpose()?;
     // The main path's segments, recorded at their proximal ends (Figure 3.7) but not written to the CSV.
     let path = net.main_path();
-    let mut all_probes = probes.clone();
-    for &s in &path {
-        all_probes.push(Probe { name: format!("path segment {}", net.segments()[s].id), segment: s, position: 0.0 });
+    let mut physics = SolverOptions::default();
+    args.physics.apply(&mut physics, &net)?;
+    let mut builder = Simulation::builder(&net)
+        .parameters(params)
+        .friction(physics.friction)
+        .wall(physics.wall)
+        .memory(physics.memory)
+        .cfl(args.cfl)
+        .beats(args.beats)
+        .tolerance(args.tolerance)
+        .sites(false);
+    for p in probes.iter().cloned() {
+        builder = builder.probe(p);
     }
-    let mut options = SolverOptions {
-        cfl: args.cfl,
-        max_beats: args.beats,
-        min_beats: args.beats.min(3),
-        steady_tolerance: args.tolerance,
-        ..Default::default()
-    };
-    args.physics.apply(&mut options, net.description())?;
+    for &s in &path {
+        builder =
+            builder.probe(Probe { name: format!("path segment {}", net.segments()[s].id), segment: s, position: 0.0 });
+    }
     if args.reduced {
-        options.circulation = sphygmo::solver::Circulation::Reduced { edv_ml: edv };
+        builder = builder.reduced(edv);
+    }
+    if args.set_point.is_some() && !args.baroreflex {
+        bail!("--set-point needs --baroreflex");
     }
     if args.baroreflex {
-        let set_point = args.set_point.unwrap_or(100.0);
-        if !(20.0..=200.0).contains(&set_point) {
-            bail!("--set-point must lie in [20, 200] mmHg, got {set_point}");
-        }
-        let sensor = probes.iter().find(|p| p.name == "carotid").or(probes.first()).cloned().context(
-            "--baroreflex needs a site to sense pressure at: the network names none (add a [[site]] named \"carotid\")",
-        )?;
-        options.baroreflex = Some((sphygmo::solver::baroreflex::BaroreflexParams::davis(set_point), sensor));
+        builder = builder.baroreflex(args.set_point.unwrap_or(DEFAULT_SET_POINT_MMHG));
     }
-    let model = Model::new(&net, &params, options);
-    let mut sim = Simulation::new(model);
+    let mut sim = builder.build().map_err(|e| anyhow::anyhow!(flag_error(&e)))?;
+    let parameters = sim.parameters().clone();
+    // The output folder is checked before the run, not after it.
+    let mut out = args.out.as_deref().map(OutputSet::prepare).transpose()?;
 
     let bar = ProgressBar::new(args.beats as u64);
     bar.set_style(
         ProgressStyle::with_template("{spinner} beat {pos}/{len} {wide_msg} [{elapsed}]").expect("valid template"),
     );
-    let started = Instant::now();
-    let result = sim.run(&all_probes, &mut Progress(bar.clone()));
+    let outcome = sim.run_observed(&mut Progress(bar.clone()));
     bar.finish_and_clear();
-    let mut result = result.context("the simulation stopped")?;
-    let wall = started.elapsed().as_secs_f64();
+    let outcome = outcome.context("the simulation stopped")?;
+    let wall = outcome.summary.wall_seconds;
+    let mut result = outcome.run;
     let path_traces = result.recording.traces.split_off(n_user);
     let hemo = summarize(&result.recording, result.recording.period_s);
 
@@ -340,13 +301,9 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode> {
     }
     if let Some(set) = out.as_mut() {
         set.write("waveforms.csv", waveforms_csv(&result, result.recording.period_s).as_bytes())?;
-        let json = serde_json::to_string_pretty(&summary_json(
-            &params,
-            &result,
-            &hemo,
-            wall,
-            net.description().heart.is_some(),
-        ))?;
+        // The summary of the sites and the user's probes (not the main path's, which only the delay uses).
+        let summary = RunSummary::new(&parameters, &result, &hemo, wall, net.description().heart.is_some());
+        let json = serde_json::to_string_pretty(&serde_json::to_value(&summary)?)?;
         set.write("summary.json", (json + "\n").as_bytes())?;
         if args.plot {
             let dir = set.staging_dir().to_path_buf();
@@ -363,6 +320,27 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode> {
         println!("wrote into {}: {} and {}", dir.display(), names.join(", "), crate::output::MANIFEST);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// A configuration error in the words of the command line: the flag that set the option, its value and range.
+pub fn flag_error(e: &ConfigError) -> String {
+    match e {
+        ConfigError::Cfl { value } => format!("--cfl must lie in [{}, {}], got {value}", CFL_RANGE.0, CFL_RANGE.1),
+        ConfigError::Tolerance { value } => {
+            format!("--tolerance must lie in (0, 1) (a fraction of pulse pressure), got {value}")
+        }
+        ConfigError::Beats { value } => format!("--beats must lie in 1..={MAX_BEATS}, got {value}"),
+        ConfigError::NeedsHeart { option } => format!(
+            "{} needs a network driven by a [heart]: this one is driven by a prescribed inflow ([inlet])",
+            if option.contains("baroreflex") { "--baroreflex" } else { "--reduced" }
+        ),
+        ConfigError::Edv { .. } => format!("--set edv: {e}"),
+        ConfigError::SetPoint { value } => format!(
+            "--set-point must lie in [{}, {}] mmHg, got {value}",
+            SET_POINT_RANGE_MMHG.0, SET_POINT_RANGE_MMHG.1
+        ),
+        other => other.to_string(),
+    }
 }
 
 /// Report a run that did not reach its steady state: nothing is written, the exit code says so.
@@ -522,36 +500,6 @@ fn human_summary(net: &Network, r: &RunResult, h: &Hemodynamics, wall: f64) -> S
         );
     }
     s
-}
-
-fn summary_json(params: &Parameters, r: &RunResult, h: &Hemodynamics, wall: f64, ventricle: bool) -> serde_json::Value {
-    let sites: serde_json::Map<String, serde_json::Value> =
-        h.sites.iter().map(|(n, s)| (n.clone(), serde_json::to_value(s).expect("serializable"))).collect();
-    let parameters: serde_json::Map<String, serde_json::Value> =
-        PARAMETERS.iter().map(|p| (p.name.to_string(), serde_json::json!(params.get(p.name).unwrap()))).collect();
-    serde_json::json!({
-        "converged": r.converged,
-        "beats": r.beats,
-        "last_beat_change": r.last_change,
-        "heart_rate_bpm": h.heart_rate_bpm,
-        "cardiac_output_l_min": h.cardiac_output_l_min,
-        "stroke_volume_ml": h.stroke_volume_ml,
-        // Without a ventricle (a prescribed inflow) these are not applicable: null, never a number the run did not
-        // have.
-        "driven_by": if ventricle { "ventricle" } else { "prescribed inflow" },
-        "ejection_fraction": ventricle.then_some(h.ejection_fraction),
-        "lv_edv_ml": ventricle.then_some(h.lv_edv_ml),
-        "lv_esv_ml": ventricle.then_some(h.lv_esv_ml),
-        "lv_peak_pressure_mmhg": ventricle.then_some(h.lv_peak_pressure_mmhg),
-        "mean_venous_pressure_mmhg": ventricle.then_some(h.mean_venous_pressure_mmhg),
-        "volume_drift_ml": r.volume_drift_ml,
-        "blood_volume_ml": r.blood_volume_ml,
-        "nodes": r.nodes,
-        "steps": r.steps,
-        "wall_seconds": wall,
-        "parameters": parameters,
-        "sites": sites,
-    })
 }
 
 fn waveforms_csv(r: &RunResult, period: f64) -> String {

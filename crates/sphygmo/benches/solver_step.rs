@@ -9,7 +9,7 @@ use std::hint::black_box;
 
 fn simulation(friction: Friction, wall: Wall) -> Simulation {
     let net = standard_case();
-    let params = Parameters::nominal(net.description());
+    let params = Parameters::nominal(&net);
     let mut sim = Simulation::new(Model::new(&net, &params, SolverOptions { friction, wall, ..Default::default() }));
     // Into systole of the second beat, where every mechanism is active.
     while sim.state().t < 0.95 {

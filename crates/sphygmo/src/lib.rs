@@ -26,6 +26,14 @@ pub mod estimate;
 pub mod import;
 pub mod kernels;
 pub mod network;
+pub mod simulation;
 pub mod solver;
 pub mod units;
 pub mod verify;
+
+pub use network::{Network, NetworkError};
+pub use simulation::{ConfigError, RunSummary, Simulation, SimulationBuilder, SimulationResult};
+pub use solver::{
+    BeatObserver, Friction, MemoryKind, ParameterError, ParameterInfo, Parameters, Probe, Recording, SolverError,
+    Trace, Wall, PARAMETERS,
+};

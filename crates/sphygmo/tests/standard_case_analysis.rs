@@ -11,7 +11,7 @@ use sphygmo::solver::{Model, Parameters, Probe, Simulation, SolverOptions};
 #[test]
 fn input_impedance_and_wave_separation_at_the_aortic_root() {
     let net = standard_case();
-    let params = Parameters::nominal(net.description());
+    let params = Parameters::nominal(&net);
     let mut sim = Simulation::new(Model::new(&net, &params, SolverOptions::default()));
     let (s, pos) = net.site_location("aortic root").unwrap();
     let probe = Probe { name: "aortic root".into(), segment: s, position: pos };

@@ -524,17 +524,9 @@ pub struct Completeness {
     pub missing: usize,
 }
 
-/// The network's named sites as probes.
+/// The network's named sites as probes ([`Network::site_probes`]).
 pub fn site_probes(network: &Network) -> Vec<Probe> {
-    network
-        .description()
-        .sites
-        .iter()
-        .filter_map(|site| {
-            let (segment, position) = network.site_location(&site.name)?;
-            Some(Probe { name: site.name.clone(), segment, position })
-        })
-        .collect()
+    network.site_probes()
 }
 
 /// Run the reduced distributed model at one point, with `base` for every parameter the point does not set.
@@ -877,7 +869,7 @@ mod tests {
     #[test]
     fn a_run_keeps_a_steady_beat_and_its_features_at_every_site() {
         let net = standard_case();
-        let base = Parameters::nominal(net.description());
+        let base = Parameters::nominal(&net);
         let point = EstimationPoint {
             hr_bpm: 75.0,
             elv_max_dyn_cm5: 8000.0,

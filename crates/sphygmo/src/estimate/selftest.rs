@@ -306,7 +306,7 @@ mod tests {
     #[test]
     fn random_cases_are_reproducible_and_physiological() {
         let net = crate::network::standard_case();
-        let base = Parameters::nominal(net.description());
+        let base = Parameters::nominal(&net);
         let space = ParameterSpace::thesis();
         let a = random_cases(&net, &base, &space, ScreeningCriteria::default(), 3, 9);
         let b = random_cases(&net, &base, &space, ScreeningCriteria::default(), 3, 9);

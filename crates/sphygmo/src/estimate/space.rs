@@ -123,6 +123,8 @@ pub enum SpaceError {
     Parameter { axis: Axis, value: f64, source: ParameterError },
     #[error("{axis} = {value} {unit} cannot be run: {source}", unit = axis.unit())]
     Lumped { axis: Axis, value: f64, source: LumpedError },
+    #[error("edv_ml = {value} ml cannot be run: {source}")]
+    Edv { value: f64, source: crate::simulation::ConfigError },
     #[error("the {what} range [{min}, {max}] is invalid: it needs finite bounds with min < max")]
     InvalidCriterion { what: &'static str, min: f64, max: f64 },
 }
@@ -231,6 +233,33 @@ impl Grid {
     }
 }
 
+/// Set one estimation parameter (Table 4.6) on `params`, in the axis's unit: HR (bpm), E_lv,max (dyn/cm⁵, set in
+/// mmHg/ml), Ω, CVP (mmHg: the `pv` slot, the reduced model's constant venous pressure), SVR (PRU, absolute:
+/// `svr_scale` = SVR / the network's peripheral resistance). EDV is not a model parameter but the reduced
+/// circulation's: it is stored in `edv_ml`, and checked by [`crate::simulation::check_edv`] once every parameter is
+/// set (it must exceed the ventricle's zero-pressure volume). This is the one mapping from the estimation's
+/// parameters to the model's: `simulate --reduced --set`, the library and the self-test all use it.
+pub fn set_estimation_parameter(
+    network: &Network,
+    params: &mut Parameters,
+    edv_ml: &mut f64,
+    axis: Axis,
+    value: f64,
+) -> Result<(), SpaceError> {
+    let (name, model_value) = match axis {
+        Axis::HeartRate => ("hr", value),
+        Axis::ElvMax => ("elv_max", cgs_to_mmhg_per_ml(value)),
+        Axis::Omega => ("omega", value),
+        Axis::Cvp => ("pv", value),
+        Axis::Svr => ("svr_scale", value / cgs_to_pru(network.peripheral_resistance_cgs())),
+        Axis::Edv => {
+            *edv_ml = value;
+            return Ok(());
+        }
+    };
+    params.set(name, model_value).map_err(|source| SpaceError::Parameter { axis, value, source })
+}
+
 /// The model's parameters for a point (and the reduced circulation's EDV in ml), from `base` for everything the
 /// point does not set. Values outside a parameter's allowed range are refused.
 pub fn model_parameters(
@@ -239,25 +268,12 @@ pub fn model_parameters(
     point: &EstimationPoint,
 ) -> Result<(Parameters, f64), SpaceError> {
     let mut p = base.clone();
-    let r_net_pru = cgs_to_pru(network.peripheral_resistance_cgs());
-    let sets = [
-        (Axis::HeartRate, "hr", point.hr_bpm),
-        (Axis::ElvMax, "elv_max", cgs_to_mmhg_per_ml(point.elv_max_dyn_cm5)),
-        (Axis::Omega, "omega", point.omega),
-        (Axis::Cvp, "pv", point.cvp_mmhg),
-        (Axis::Svr, "svr_scale", point.svr_pru / r_net_pru),
-    ];
-    for (axis, name, value) in sets {
-        p.set(name, value).map_err(|source| SpaceError::Parameter { axis, value: point.get(axis), source })?;
+    let mut edv_ml = f64::NAN;
+    for axis in Axis::ALL {
+        set_estimation_parameter(network, &mut p, &mut edv_ml, axis, point.get(axis))?;
     }
-    if !(point.edv_ml.is_finite() && point.edv_ml > p.lv_v0_ml) {
-        return Err(SpaceError::Lumped {
-            axis: Axis::Edv,
-            value: point.edv_ml,
-            source: LumpedError::EdvTooSmall { edv_ml: point.edv_ml, v0_ml: p.lv_v0_ml },
-        });
-    }
-    Ok((p, point.edv_ml))
+    crate::simulation::check_edv(edv_ml, &p).map_err(|source| SpaceError::Edv { value: edv_ml, source })?;
+    Ok((p, edv_ml))
 }
 
 /// Which steady states are physiological: MAP (mmHg) and CO (ml/s) ranges, inclusive.
@@ -429,7 +445,7 @@ mod tests {
     #[test]
     fn points_map_to_the_models_parameters() {
         let net = standard_case();
-        let base = Parameters::nominal(net.description());
+        let base = Parameters::nominal(&net);
         let p = EstimationPoint {
             hr_bpm: 60.0,
             elv_max_dyn_cm5: 6000.0,
@@ -458,7 +474,7 @@ mod tests {
         assert!(ParameterSpace::thesis().grid(1).unwrap_err().to_string().contains("at least 2"));
         assert!(ScreeningCriteria::new((90.0, 50.0), (50.0, 110.0)).is_err());
         let net = standard_case();
-        let base = Parameters::nominal(net.description());
+        let base = Parameters::nominal(&net);
         r[2] = (5.0, 120.0);
         let g = ParameterSpace::new(r).unwrap().grid(2).unwrap();
         let e = screen(&net, &base, &g, ScreeningCriteria::default(), &LumpedOptions::default(), &|| {});
@@ -470,7 +486,7 @@ mod tests {
     #[test]
     fn screening_a_coarse_grid_is_deterministic_and_physiological() {
         let net = standard_case();
-        let base = Parameters::nominal(net.description());
+        let base = Parameters::nominal(&net);
         let g = ParameterSpace::thesis().grid(2).unwrap();
         let opts = LumpedOptions::default();
         let a = screen(&net, &base, &g, ScreeningCriteria::default(), &opts, &|| {}).unwrap();

@@ -51,6 +51,9 @@ pub enum NetworkError {
     /// The description is well formed but describes no valid network; every problem found is listed.
     #[error("{}", ProblemList(.0))]
     Invalid(Vec<Problem>),
+    /// Another tool's configuration could not be imported.
+    #[error(transparent)]
+    Import(#[from] crate::import::openbf::ImportError),
 }
 
 struct ProblemList<'a>(&'a [Problem]);
@@ -140,6 +143,45 @@ impl Network {
     /// Parse and validate TOML text.
     pub fn from_toml(text: &str) -> Result<Network, NetworkError> {
         Network::new(parse_toml(text)?)
+    }
+
+    /// The embedded 28-segment standard case of the thesis (Tables 3.1–3.3, 3.5).
+    pub fn standard() -> Network {
+        standard_case()
+    }
+
+    /// Import an openBF configuration (YAML text, SI units) driven by its inlet file's text (two columns: t in s,
+    /// Q in m³/s). openBF's own run control (CFL, cycles) is in [`crate::import::openbf::import`]'s result.
+    pub fn from_openbf(yaml: &str, inlet: &str) -> Result<Network, NetworkError> {
+        let samples = crate::import::openbf::parse_inlet(inlet)?;
+        Network::new(crate::import::openbf::import(yaml, &samples)?.description)
+    }
+
+    /// The network's named measurement sites as probes, in the description's order.
+    pub fn site_probes(&self) -> Vec<crate::solver::Probe> {
+        self.description
+            .sites
+            .iter()
+            .filter_map(|site| {
+                let (segment, position) = self.site_location(&site.name)?;
+                Some(crate::solver::Probe { name: site.name.clone(), segment, position })
+            })
+            .collect()
+    }
+
+    /// A probe at `fraction` (0 = proximal end, 1 = distal) along the segment with id `segment_id`, named
+    /// `segment{id}_at{fraction}`.
+    pub fn probe_at(&self, segment_id: u32, fraction: f64) -> Result<crate::solver::Probe, String> {
+        if !(0.0..=1.0).contains(&fraction) {
+            return Err(format!("the fraction along the segment must lie in [0, 1], got {fraction}"));
+        }
+        let s = self.segment_index(segment_id).ok_or_else(|| format!("no segment with id {segment_id}"))?;
+        let nodes = self.geometry[s].nodes();
+        Ok(crate::solver::Probe {
+            name: format!("segment{segment_id}_at{fraction}"),
+            segment: s,
+            position: fraction * (nodes - 1) as f64,
+        })
     }
 
     pub fn description(&self) -> &NetworkDescription {

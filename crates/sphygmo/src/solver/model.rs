@@ -88,9 +88,11 @@ pub struct SolverOptions {
 }
 
 impl SolverOptions {
-    /// Apply a description's `[physics]` table (friction and wall law), if it has one.
-    pub fn apply_description(&mut self, d: &crate::network::NetworkDescription) {
+    /// Apply a network's `[physics]` table (friction and wall law), if it has one. It takes a validated
+    /// [`Network`], whose physics table is complete.
+    pub fn apply_description(&mut self, network: &Network) {
         use crate::network::{FrictionChoice, WallChoice};
+        let d = network.description();
         if let Some(ph) = &d.physics {
             self.friction = match ph.friction {
                 FrictionChoice::Poiseuille => Friction::Poiseuille,

@@ -80,23 +80,24 @@ pub const PARAMETERS: &[ParameterInfo] = &[
     ParameterInfo { name: "length_scale", unit: "×", meaning: "arterial segment lengths", min: 0.5, max: 1.5 },
 ];
 
-/// The governing parameters of one run, in clinical units.
+/// The governing parameters of one run, in clinical units. The fields are private to the crate: values come only from
+/// [`Parameters::nominal`] (the validated network's own) or [`Parameters::set`], which checks each value's range.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Parameters {
-    pub hr_bpm: f64,
-    pub elv_max_mmhg_ml: f64,
-    pub elv_min_mmhg_ml: f64,
-    pub lv_v0_ml: f64,
-    pub sigma_s_ml: f64,
-    pub omega: f64,
-    pub pth_mmhg: f64,
-    pub pv_mmhg: f64,
-    pub rv_emax_mmhg_ml: f64,
-    pub rv_emin_mmhg_ml: f64,
-    pub c_sinus_ml_mmhg: f64,
-    pub svr_scale: f64,
-    pub stiffness_scale: f64,
-    pub length_scale: f64,
+    pub(crate) hr_bpm: f64,
+    pub(crate) elv_max_mmhg_ml: f64,
+    pub(crate) elv_min_mmhg_ml: f64,
+    pub(crate) lv_v0_ml: f64,
+    pub(crate) sigma_s_ml: f64,
+    pub(crate) omega: f64,
+    pub(crate) pth_mmhg: f64,
+    pub(crate) pv_mmhg: f64,
+    pub(crate) rv_emax_mmhg_ml: f64,
+    pub(crate) rv_emin_mmhg_ml: f64,
+    pub(crate) c_sinus_ml_mmhg: f64,
+    pub(crate) svr_scale: f64,
+    pub(crate) stiffness_scale: f64,
+    pub(crate) length_scale: f64,
 }
 
 /// A parameter that cannot be set.
@@ -119,7 +120,12 @@ impl Parameters {
     /// The nominal parameters of a description (scale factors 1). With a prescribed inflow and no `[heart]`, the
     /// heart rate is the inflow's, the venous pressure the fixed `reference.venous_pressure_mmhg`, and the
     /// ventricular parameters the standard case's (they are not used).
-    pub fn nominal(d: &NetworkDescription) -> Self {
+    pub fn nominal(network: &crate::network::Network) -> Self {
+        Parameters::nominal_of(network.description())
+    }
+
+    /// [`Parameters::nominal`] of a description (validated or not: only its heart, inlet and loop are read).
+    pub(crate) fn nominal_of(d: &NetworkDescription) -> Self {
         let standard;
         let h = match &d.heart {
             Some(h) => h,
@@ -174,6 +180,26 @@ impl Parameters {
         })
     }
 
+    /// Heart rate (bpm).
+    pub fn hr_bpm(&self) -> f64 {
+        self.hr_bpm
+    }
+
+    /// The left ventricle's zero-pressure volume (ml).
+    pub fn lv_v0_ml(&self) -> f64 {
+        self.lv_v0_ml
+    }
+
+    /// The venous pressure (mmHg): the lumped loop's initial venous pressure, or the reduced model's CVP.
+    pub fn pv_mmhg(&self) -> f64 {
+        self.pv_mmhg
+    }
+
+    /// The scale of every peripheral resistance (terminals and leakage).
+    pub fn svr_scale(&self) -> f64 {
+        self.svr_scale
+    }
+
     /// The current value of a named parameter.
     pub fn get(&self, name: &str) -> Option<f64> {
         self.clone().slot(name).map(|v| *v)
@@ -224,7 +250,7 @@ mod tests {
     #[test]
     fn every_listed_parameter_round_trips_and_nominal_is_in_range() {
         let d = standard_case_description();
-        let nominal = Parameters::nominal(&d);
+        let nominal = Parameters::nominal_of(&d);
         for info in PARAMETERS {
             let v = nominal.get(info.name).unwrap();
             assert!(v >= info.min && v <= info.max, "{} nominal {v} outside [{}, {}]", info.name, info.min, info.max);
@@ -237,7 +263,7 @@ mod tests {
 
     #[test]
     fn bad_assignments_are_refused_clearly() {
-        let mut p = Parameters::nominal(&standard_case_description());
+        let mut p = Parameters::nominal_of(&standard_case_description());
         let e = p.set_from_str("heart_rate=70").unwrap_err().to_string();
         assert!(e.contains("unknown parameter `heart_rate`") && e.contains("hr"), "{e}");
         let e = p.set_from_str("hr=500").unwrap_err().to_string();

@@ -71,7 +71,7 @@ pub struct Probe {
 }
 
 /// One probe's waveforms over the recorded beat.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Trace {
     pub name: String,
     pub pressure_mmhg: Vec<f64>,
@@ -81,7 +81,7 @@ pub struct Trace {
 }
 
 /// The recorded beat, in clinical units, sampled every `sample_interval_s`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Recording {
     /// Length of the recorded beat (s): the cardiac period, which the baroreflex may change from beat to beat.
     pub period_s: f64,
@@ -114,7 +114,7 @@ impl Recording {
 }
 
 /// The outcome of [`Simulation::run`].
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize)]
 pub struct RunResult {
     /// The last beat.
     pub recording: Recording,

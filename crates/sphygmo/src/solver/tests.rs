@@ -8,7 +8,7 @@ use crate::verify::cases::{peak_in, pressure_histories, pulse, tube_network, wav
 
 pub(crate) fn standard_simulation(options: SolverOptions) -> Simulation {
     let net = standard_case();
-    let params = Parameters::nominal(net.description());
+    let params = Parameters::nominal(&net);
     Simulation::new(Model::new(&net, &params, options))
 }
 
@@ -109,7 +109,7 @@ fn profile_friction_gives_its_steady_pressure_drop() {
         d.inlet = Some(flow_inlet(vec![0.0, 0.5], vec![q, q], 1.0));
         let net = Network::new(d).unwrap();
         let options = SolverOptions { friction: Friction::Profile { gamma }, ..wave_options() };
-        let params = Parameters::nominal(net.description());
+        let params = Parameters::nominal(&net);
         let mut sim = Simulation::new(Model::new(&net, &params, options));
         while sim.state().t < 3.0 {
             sim.step().unwrap();
@@ -144,7 +144,7 @@ fn prescribed_inflow_without_a_loop_conserves_volume() {
     d.lumped_loop = None;
     d.inlet = Some(flow_inlet(times, flows, 1.0));
     let net = Network::new(d).unwrap();
-    let params = Parameters::nominal(net.description());
+    let params = Parameters::nominal(&net);
     let model = Model::new(&net, &params, wave_options());
     assert!(model.lumped.is_none());
     assert!(matches!(model.inlet, Inlet::Flow(_)));
@@ -172,7 +172,7 @@ fn every_verification_case_passes() {
 #[test]
 fn junction_conserves_mass_to_round_off() {
     let net = standard_case();
-    let params = Parameters::nominal(net.description());
+    let params = Parameters::nominal(&net);
     let model = Model::new(&net, &params, SolverOptions::default());
     let mut sim = Simulation::new(model);
     let v0 = sim.blood_volume();
@@ -191,7 +191,7 @@ fn junction_conserves_mass_to_round_off() {
 #[test]
 fn lumped_loop_exchanges_exactly_what_it_is_given() {
     let net = standard_case();
-    let model = Model::new(&net, &Parameters::nominal(net.description()), SolverOptions::default());
+    let model = Model::new(&net, &Parameters::nominal(&net), SolverOptions::default());
     let s =
         state::LumpedState { venous: 500.0, right_ventricle: 120.0, pulmonary_arteries: 60.0, pulmonary_veins: 70.0 };
     for t0 in [0.0, 0.1, 0.3, 0.6] {
@@ -270,8 +270,7 @@ fn direct_and_recursive_memory_agree_on_a_damped_tube() {
             memory,
             ..wave_options()
         };
-        let model = Model::new(&net, &Parameters::nominal(net.description()), opts)
-            .with_prescribed_inflow(pulse(20.0, 0.05, 0.02));
+        let model = Model::new(&net, &Parameters::nominal(&net), opts).with_prescribed_inflow(pulse(20.0, 0.05, 0.02));
         let mut sim = Simulation::new(model);
         let probe = Probe { name: "m".into(), segment: 0, position: 30.0 };
         let mut out = Vec::new();
@@ -302,7 +301,7 @@ fn step_overshoot(friction: Friction, wall: Wall, dx: f64) -> f64 {
     let values = times.iter().map(|&t| 40.0 * ((t - 0.02) / 0.002).clamp(0.0, 1.0)).collect();
     let inflow = PeriodicWaveform::new(4.0, times, values).unwrap();
     let opts = SolverOptions { friction, wall, ..wave_options() };
-    let model = Model::new(&net, &Parameters::nominal(net.description()), opts).with_prescribed_inflow(inflow);
+    let model = Model::new(&net, &Parameters::nominal(&net), opts).with_prescribed_inflow(inflow);
     let mut sim = Simulation::new(model);
     let probe = Probe { name: "m".into(), segment: 0, position: 60.0 / dx };
     let mut p = Vec::new();
@@ -344,7 +343,7 @@ fn reduced_model_matches_the_full_model_given_its_filling() {
     let rf = full.run(&probes, &mut ()).unwrap();
     let period = full.model().heart.period;
     let hf = crate::analysis::hemodynamics::summarize(&rf.recording, period);
-    let mut params = Parameters::nominal(net.description());
+    let mut params = Parameters::nominal(&net);
     params.set("pv", hf.mean_venous_pressure_mmhg).unwrap();
     let options = SolverOptions { circulation: Circulation::Reduced { edv_ml: hf.lv_edv_ml }, ..Default::default() };
     let mut reduced = Simulation::new(Model::new(&net, &params, options));
@@ -372,7 +371,7 @@ fn baroreflex_defends_pressure_in_the_distributed_model() {
     let net = standard_case();
     let probes = site_probes(&net);
     let carotid = probes.iter().find(|p| p.name == "carotid").unwrap().clone();
-    let mut params = Parameters::nominal(net.description());
+    let mut params = Parameters::nominal(&net);
     params.set("svr_scale", 0.7).unwrap();
     let run = |reflex: bool| {
         let options = SolverOptions {

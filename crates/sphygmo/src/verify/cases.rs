@@ -166,7 +166,7 @@ pub fn pressure_histories(
     probes: &[Probe],
     t_end: f64,
 ) -> Result<(Vec<f64>, Vec<Vec<f64>>), SolverError> {
-    let params = Parameters::nominal(net.description());
+    let params = Parameters::nominal(&net);
     let model = Model::new(net, &params, options).with_prescribed_inflow(inflow);
     let mut sim = Simulation::new(model);
     let mut t = Vec::new();
@@ -375,7 +375,7 @@ pub fn womersley() -> Vec<CaseResult> {
         let values = times.iter().map(|&t| q_amp * (w * t).sin()).collect();
         let inflow = PeriodicWaveform::new(1.0, times, values).expect("valid");
         let opts = SolverOptions { friction: Friction::Zielke, wall: Wall::Elastic, ..wave_options() };
-        let params = Parameters::nominal(net.description());
+        let params = Parameters::nominal(&net);
         let model = Model::new(&net, &params, opts).with_prescribed_inflow(inflow);
         let mut sim = Simulation::new(model);
         let (x1, x2) = (1.5, 4.5);
@@ -436,7 +436,7 @@ pub fn kelvin_voigt_wave() -> Vec<CaseResult> {
     let net = Network::new(d).expect("a valid tube");
     let rho = net.description().blood.density_g_cm3;
     let options = SolverOptions { wall: Wall::KelvinVoigt { b0: nu * rho * area.sqrt(), b1: 0.0 }, ..wave_options() };
-    let mut sim = Simulation::new(Model::new(&net, &Parameters::nominal(net.description()), options));
+    let mut sim = Simulation::new(Model::new(&net, &Parameters::nominal(&net), options));
     let (x1, x2) = (40.0, 140.0);
     let probes = [probe_at(0, x1, dx), probe_at(0, x2, dx)];
     let k = w / Complex64::new(c0 * c0, w * nu).sqrt();
@@ -482,7 +482,7 @@ pub fn grid_convergence() -> Vec<CaseResult> {
     let case = "grid convergence, interior scheme";
     let run = |dx: f64| -> Result<Vec<f64>, SolverError> {
         let net = tube_network(&[Tube::uniform(200.0, 3.0, 500.0)], MATCHED, dx, 0.04);
-        let params = Parameters::nominal(net.description());
+        let params = Parameters::nominal(&net);
         let zero = PeriodicWaveform::new(4.0, vec![0.0, 1.0], vec![0.0, 0.0]).expect("valid");
         let model = Model::new(&net, &params, wave_options()).with_prescribed_inflow(zero);
         let mut sim = Simulation::new(model);
@@ -514,7 +514,7 @@ pub fn grid_convergence() -> Vec<CaseResult> {
 pub fn conservation() -> Vec<CaseResult> {
     let case = "blood volume, standard case, 10 beats";
     let net = standard_case();
-    let params = Parameters::nominal(net.description());
+    let params = Parameters::nominal(&net);
     let options = SolverOptions { min_beats: 10, max_beats: 10, steady_tolerance: 0.0, ..Default::default() };
     let mut sim = Simulation::new(Model::new(&net, &params, options));
     match sim.run(&[], &mut ()) {

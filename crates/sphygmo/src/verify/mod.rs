@@ -13,6 +13,7 @@
 //! - conservation: the total blood volume over ten beats of the standard case;
 //! - the flow distribution: the derived Murray flows against Table 3.4.
 
+pub mod boileau;
 pub mod cases;
 
 pub use cases::run_all;

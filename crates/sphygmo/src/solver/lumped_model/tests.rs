@@ -7,7 +7,7 @@ use crate::solver::baroreflex::BaroreflexParams;
 
 fn nominal() -> (Network, Parameters) {
     let net = standard_case();
-    let params = Parameters::nominal(net.description());
+    let params = Parameters::nominal(&net);
     (net, params)
 }
 
