@@ -26,7 +26,7 @@ use sphygmo::estimate::inversion::{
 };
 use sphygmo::estimate::shepard::ShepardOptions;
 use sphygmo::estimate::{Axis, EstimationPoint};
-use sphygmo::units::{cgs_to_mmhg_per_ml, mmhg_per_ml_to_cgs};
+use sphygmo::units::cgs_to_mmhg_per_ml;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -144,30 +144,14 @@ impl EstimationArgs {
 
 /// The estimation parameters' names at the command line (those of `simulate --reduced --set`) and units.
 pub fn axis_flag(axis: Axis) -> (&'static str, &'static str) {
-    match axis {
-        Axis::HeartRate => ("hr", "bpm"),
-        Axis::ElvMax => ("elv_max", "mmHg/ml"),
-        Axis::Edv => ("edv", "ml"),
-        Axis::Omega => ("omega", "fraction of the cycle"),
-        Axis::Cvp => ("cvp", "mmHg"),
-        Axis::Svr => ("svr", "PRU"),
-    }
+    (axis.short_name(), axis.clinical_unit())
 }
 
 pub fn axis_by_flag(name: &str) -> Result<Axis> {
-    Axis::ALL.iter().copied().find(|&a| axis_flag(a).0 == name.trim()).with_context(|| {
-        let known: Vec<&str> = Axis::ALL.iter().map(|&a| axis_flag(a).0).collect();
+    Axis::from_short_name(name).with_context(|| {
+        let known: Vec<&str> = Axis::ALL.iter().map(|&a| a.short_name()).collect();
         format!("unknown parameter `{}`; the estimation parameters are {}", name.trim(), known.join(", "))
     })
-}
-
-/// A parameter's value in its command-line unit (E_lv,max in mmHg/ml) to the space's (dyn/cm⁵).
-fn to_space(axis: Axis, v: f64) -> f64 {
-    if axis == Axis::ElvMax {
-        mmhg_per_ml_to_cgs(v)
-    } else {
-        v
-    }
 }
 
 /// `--fix hr=72,cvp=5` to per-axis values in the space's units; a parameter given twice is an error.
@@ -181,7 +165,7 @@ fn parse_fixed(specs: &[String]) -> Result<[Option<f64>; 6]> {
         if fixed[axis.index()].is_some() {
             bail!("--fix: `{}` is fixed twice (give each parameter once)", axis_flag(axis).0);
         }
-        fixed[axis.index()] = Some(to_space(axis, v));
+        fixed[axis.index()] = Some(axis.from_clinical(v));
     }
     Ok(fixed)
 }

@@ -16,6 +16,40 @@
 //! - [`verify`]: the model checked against theory and published values (`sphygmo verify`).
 //!
 //! The library never prints and never touches files: input and output live in the `sphygmo` command-line tool.
+//!
+//! # A first run
+//!
+//! The façade at the root is all most users need: a [`Network`] (the embedded standard case, TOML text, or an
+//! openBF configuration), its [`Parameters`] (named, in clinical units, range-checked), a [`Simulation`] built by
+//! [`Simulation::builder`] (every option checked, [`ConfigError`] naming the bad one), and its serializable
+//! [`SimulationResult`]: the [`RunSummary`] of `summary.json` and the recorded beat.
+//!
+//! ```
+//! use sphygmo::analysis::features::{periodic_features, FeatureOptions};
+//! use sphygmo::{Friction, Network, Simulation, Wall};
+//!
+//! let network = Network::standard();
+//! let result = Simulation::builder(&network)
+//!     .set("hr", 70.0) // bpm
+//!     .friction(Friction::Poiseuille)
+//!     .wall(Wall::Elastic)
+//!     .beats(2)
+//!     .build()?
+//!     .run()?;
+//! let root = result.summary.site("aortic root").expect("a site of the standard case");
+//! assert!(root.systolic_mmhg > root.diastolic_mmhg);
+//!
+//! // The pulse features of Figure 4.1 at the radial artery, from the recorded beat.
+//! let radial = result.recording.trace("radial").expect("a site of the standard case");
+//! let dt = result.recording.time_s[1] - result.recording.time_s[0];
+//! let features = periodic_features(&radial.pressure_mmhg, dt, &FeatureOptions::default())?;
+//! assert!(features.pulse_pressure > 0.0);
+//!
+//! // A bad option is a typed error, not a panic.
+//! let error = Simulation::builder(&network).cfl(0.0).build().err().expect("CFL 0 is refused");
+//! assert!(error.to_string().contains("CFL"));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 // `!(x > 0.0)` is how this crate rejects NaN along with non-positive values: keep it.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]

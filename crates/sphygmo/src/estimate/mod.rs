@@ -9,13 +9,15 @@
 //! - [`inversion`]: one surrogate per pulse feature, and the bounded minimization of the relative feature misfit
 //!   (5.1) with any parameters fixed (Section 4.5.3); the non-dimensionalization (4.3.1)–(4.3.5).
 //! - [`selftest`]: the self-test of Section 4.5.4 on the thesis's Table 4.7 or on random physiological points.
-//! - [`test_model`]: quadratic features and a library of them, whose inversion is known exactly (for tests).
+//! - `test_model` (with the `test-utils` feature, and in the crate's tests): quadratic features and a library of
+//!   them, whose inversion is known exactly.
 
 pub mod inversion;
 pub mod library;
 pub mod selftest;
 pub mod shepard;
 pub mod space;
+#[cfg(any(test, feature = "test-utils"))]
 pub mod test_model;
 
 pub use space::{

@@ -69,6 +69,49 @@ impl Axis {
     pub fn index(self) -> usize {
         Axis::ALL.iter().position(|&a| a == self).expect("listed")
     }
+
+    /// The parameter's name where a user sets it (`simulate --reduced --set`, `estimate --fix`, Python keywords).
+    pub fn short_name(self) -> &'static str {
+        match self {
+            Axis::HeartRate => "hr",
+            Axis::ElvMax => "elv_max",
+            Axis::Edv => "edv",
+            Axis::Omega => "omega",
+            Axis::Cvp => "cvp",
+            Axis::Svr => "svr",
+        }
+    }
+
+    /// The unit a user gives the parameter in: the space's, except E_lv,max in mmHg/ml.
+    pub fn clinical_unit(self) -> &'static str {
+        match self {
+            Axis::ElvMax => "mmHg/ml",
+            other => other.unit(),
+        }
+    }
+
+    /// The axis of a [`short_name`](Self::short_name).
+    pub fn from_short_name(name: &str) -> Option<Axis> {
+        Axis::ALL.iter().copied().find(|a| a.short_name() == name.trim())
+    }
+
+    /// A value in the [`clinical_unit`](Self::clinical_unit) to the space's unit.
+    pub fn from_clinical(self, v: f64) -> f64 {
+        if self == Axis::ElvMax {
+            crate::units::mmhg_per_ml_to_cgs(v)
+        } else {
+            v
+        }
+    }
+
+    /// A value in the space's unit to the [`clinical_unit`](Self::clinical_unit).
+    pub fn to_clinical(self, v: f64) -> f64 {
+        if self == Axis::ElvMax {
+            cgs_to_mmhg_per_ml(v)
+        } else {
+            v
+        }
+    }
 }
 
 impl fmt::Display for Axis {
