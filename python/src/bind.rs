@@ -6,17 +6,15 @@
 use serde_json::json;
 use sphygmo::analysis::beats::{detect_beats, BeatOptions};
 use sphygmo::analysis::features::{features_of_beats, FeatureOptions};
-use sphygmo::analysis::hemodynamics::summarize;
 use sphygmo::analysis::impedance::input_impedance;
 use sphygmo::analysis::pwv::pulse_wave_velocity;
 use sphygmo::analysis::record::{check_pressure_mmhg, check_time};
 use sphygmo::analysis::separation::{separate as li_separate, Separation, SeparationOptions};
 use sphygmo::kernels::creep::CreepParameters;
 use sphygmo::network::Network;
-use sphygmo::solver::{
-    Circulation, Friction, MemoryKind, Model, Parameters, Probe, Recording, RunResult, Simulation, SolverOptions,
-    Wall, PARAMETERS,
-};
+use sphygmo::estimate::space::set_estimation_parameter;
+use sphygmo::estimate::{Axis, SpaceError};
+use sphygmo::{ConfigError, Friction, Parameters, Recording, Simulation, Wall, PARAMETERS};
 use std::path::Path;
 
 /// Which exception of `sphygmo.errors` a failure raises.
@@ -120,13 +118,12 @@ pub fn from_openbf(path: &Path, inlet: Option<&Path>) -> Result<Network, Fail> {
     let inlet_file = inlet_path.display().to_string();
     let text = std::fs::read_to_string(&inlet_path)
         .map_err(map_err!(Kind::Network, &format!("cannot read the inlet file {inlet_file} (give another with inlet=)")))?;
-    let samples = openbf::parse_inlet(&text).map_err(map_err!(Kind::Network, &inlet_file))?;
-    let imported = openbf::import(&yaml, &samples).map_err(map_err!(Kind::Network, &file))?;
-    Network::new(imported.description).map_err(map_err!(Kind::Network, &format!("{file} converts to an invalid network")))
+    openbf::parse_inlet(&text).map_err(map_err!(Kind::Network, &inlet_file))?;
+    Network::from_openbf(&yaml, &text).map_err(map_err!(Kind::Network, &file))
 }
 
 pub fn parameter_table(net: &Network) -> Vec<(String, String, f64, f64, f64, String)> {
-    let nominal = Parameters::nominal(net.description());
+    let nominal = Parameters::nominal(net);
     PARAMETERS
         .iter()
         .map(|p| {
@@ -151,25 +148,22 @@ pub struct SimulationRequest {
     pub allow_unconverged: bool,
 }
 
-/// A run checked and ready: everything that can be refused is refused here, before the GIL is released.
+/// A run checked and built: everything that can be refused is refused here, before the GIL is released.
 pub struct Prepared {
-    params: Parameters,
-    options: SolverOptions,
-    probes: Vec<Probe>,
+    simulation: Simulation,
     tolerance: f64,
     allow_unconverged: bool,
-    ventricle: bool,
 }
 
 /// EDV (ml) of the reduced model when `edv` is not given (the CLI's default).
 pub const DEFAULT_REDUCED_EDV_ML: f64 = 130.0;
 
-/// Parameters by name, as `simulate --set` takes them, plus `svr` (PRU, absolute: svr_scale = svr / the network's
-/// peripheral resistance) in either model and, in the reduced model, `edv` (ml) and `cvp` (mmHg, the `pv` slot).
+/// Parameters by name, as `simulate --set` takes them, plus the estimation parameters mapped as the library maps
+/// them ([`set_estimation_parameter`]): `svr` (PRU, absolute: svr_scale = svr / the network's peripheral
+/// resistance) in either model and, in the reduced model only, `edv` (ml) and `cvp` (mmHg, the `pv` slot).
 pub fn parameters(net: &Network, sets: &[(String, f64)], reduced: bool) -> Result<(Parameters, f64), Fail> {
-    let mut params = Parameters::nominal(net.description());
+    let mut params = Parameters::nominal(net);
     let mut edv = DEFAULT_REDUCED_EDV_ML;
-    let network_svr = sphygmo::units::cgs_to_pru(net.peripheral_resistance_cgs());
     let mut seen: Vec<&str> = Vec::new();
     for (name, value) in sets {
         let name = name.as_str();
@@ -177,29 +171,25 @@ pub fn parameters(net: &Network, sets: &[(String, f64)], reduced: bool) -> Resul
             return Err(fail(Kind::Parameter, format!("parameter `{name}` is given twice")));
         }
         seen.push(name);
-        let value = *value;
-        match name {
+        let axis = match name {
             "edv" | "cvp" if !reduced => {
                 return Err(fail(
                     Kind::Parameter,
                     format!("`{name}` is an estimation parameter of the reduced model; pass reduced=True"),
                 ))
             }
-            "edv" => {
-                if !(20.0..=300.0).contains(&value) {
-                    return Err(fail(Kind::Parameter, format!("edv = {value} ml is outside its allowed range [20, 300] ml")));
-                }
-                edv = value;
+            "edv" => Axis::Edv,
+            "cvp" => Axis::Cvp,
+            "svr" => Axis::Svr,
+            _ => {
+                params.set(name, *value).map_err(map_err!(Kind::Parameter, ""))?;
+                continue;
             }
-            "cvp" => params.set("pv", value).map_err(map_err!(Kind::Parameter, "cvp (the pv slot)"))?,
-            "svr" => params.set("svr_scale", value / network_svr).map_err(|e| {
-                fail(
-                    Kind::Parameter,
-                    format!("svr = {value} PRU is {:.3} × the network's {network_svr:.3} PRU: {e}", value / network_svr),
-                )
-            })?,
-            _ => params.set(name, value).map_err(map_err!(Kind::Parameter, ""))?,
-        }
+        };
+        set_estimation_parameter(net, &mut params, &mut edv, axis, *value).map_err(|e| match e {
+            SpaceError::Parameter { source, .. } => fail(Kind::Parameter, format!("{name} = {value} {}: {source}", axis.unit())),
+            e => because(Kind::Parameter, name)(&e),
+        })?;
     }
     if seen.contains(&"svr") && seen.contains(&"svr_scale") {
         return Err(fail(Kind::Parameter, "give svr (PRU) or svr_scale, not both"));
@@ -207,84 +197,53 @@ pub fn parameters(net: &Network, sets: &[(String, f64)], reduced: bool) -> Resul
     Ok((params, edv))
 }
 
-fn probe(net: &Network, id: u32, fraction: f64) -> Result<Probe, Fail> {
-    if !(0.0..=1.0).contains(&fraction) {
-        return Err(fail(
-            Kind::Config,
-            format!("probe ({id}, {fraction}): the fraction must lie in [0, 1] (0 = proximal end, 1 = distal end)"),
-        ));
+pub fn friction(name: Option<&str>) -> Result<Option<Friction>, Fail> {
+    match name {
+        None => Ok(None),
+        Some("poiseuille") => Ok(Some(Friction::Poiseuille)),
+        Some("zielke") => Ok(Some(Friction::Zielke)),
+        Some(other) => Err(fail(Kind::Config, format!("friction must be \"poiseuille\" or \"zielke\", not {other:?}"))),
     }
-    let s = net.segment_index(id).ok_or_else(|| fail(Kind::Config, format!("probe ({id}, {fraction}): no segment with id {id}")))?;
-    let nodes = net.geometry()[s].nodes();
-    Ok(Probe { name: format!("segment{id}_at{fraction}"), segment: s, position: fraction * (nodes - 1) as f64 })
 }
 
-/// Check a request and build what the run needs (the CLI's `simulate` checks, in the same order).
+pub fn wall(name: Option<&str>) -> Result<Option<Wall>, Fail> {
+    match name {
+        None => Ok(None),
+        Some("elastic") => Ok(Some(Wall::Elastic)),
+        Some("viscoelastic") => Ok(Some(Wall::Viscoelastic(CreepParameters::thesis()))),
+        Some(other) => Err(fail(Kind::Config, format!("wall must be \"elastic\" or \"viscoelastic\", not {other:?}"))),
+    }
+}
+
+fn config_error(e: ConfigError) -> Fail {
+    match e {
+        ConfigError::Parameter(p) => because(Kind::Parameter, "")(&p),
+        e => because(Kind::Config, "")(&e),
+    }
+}
+
+/// Check a request and build the simulation (the façade's builder checks every option).
 pub fn prepare_simulation(net: &Network, r: &SimulationRequest) -> Result<Prepared, Fail> {
-    if !(r.cfl >= 0.01 && r.cfl <= 1.0) {
-        return Err(fail(Kind::Config, format!("cfl must lie in [0.01, 1], got {}", r.cfl)));
-    }
-    if r.beats == 0 || r.beats > 10_000 {
-        return Err(fail(Kind::Config, format!("beats must lie in 1..=10000, got {}", r.beats)));
-    }
-    if !(r.tolerance > 0.0 && r.tolerance < 1.0) {
-        return Err(fail(
-            Kind::Config,
-            format!("tolerance must lie in (0, 1) (a fraction of pulse pressure), got {}", r.tolerance),
-        ));
-    }
-    if net.description().inlet.is_some() && r.reduced {
-        return Err(fail(
-            Kind::Config,
-            "reduced=True needs a network driven by a [heart]: this one is driven by a prescribed inflow ([inlet])",
-        ));
-    }
     let (params, edv) = parameters(net, &r.parameters, r.reduced)?;
-    let mut probes = sphygmo::estimate::library::site_probes(net);
+    let mut builder =
+        Simulation::builder(net).parameters(params).cfl(r.cfl).beats(r.beats).tolerance(r.tolerance);
+    if let Some(f) = friction(r.friction.as_deref())? {
+        builder = builder.friction(f);
+    }
+    if let Some(w) = wall(r.wall.as_deref())? {
+        builder = builder.wall(w);
+    }
     for &(id, fraction) in &r.probes {
-        probes.push(probe(net, id, fraction)?);
-    }
-    let mut names: Vec<&str> = probes.iter().map(|p| p.name.as_str()).collect();
-    names.sort_unstable();
-    if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
-        return Err(fail(Kind::Config, format!("two probes are named `{}`", w[0])));
-    }
-    let mut options = SolverOptions {
-        cfl: r.cfl,
-        max_beats: r.beats,
-        min_beats: r.beats.min(3),
-        steady_tolerance: r.tolerance,
-        memory: MemoryKind::Recursive,
-        ..Default::default()
-    };
-    options.apply_description(net.description());
-    match r.friction.as_deref() {
-        None => {}
-        Some("poiseuille") => options.friction = Friction::Poiseuille,
-        Some("zielke") => options.friction = Friction::Zielke,
-        Some(other) => {
-            return Err(fail(Kind::Config, format!("friction must be \"poiseuille\" or \"zielke\", not {other:?}")))
-        }
-    }
-    match r.wall.as_deref() {
-        None => {}
-        Some("elastic") => options.wall = Wall::Elastic,
-        Some("viscoelastic") => options.wall = Wall::Viscoelastic(CreepParameters::thesis()),
-        Some(other) => {
-            return Err(fail(Kind::Config, format!("wall must be \"elastic\" or \"viscoelastic\", not {other:?}")))
-        }
+        let probe = net
+            .probe_at(id, fraction)
+            .map_err(|why| fail(Kind::Config, format!("probe ({id}, {fraction}): {why}")))?;
+        builder = builder.probe(probe);
     }
     if r.reduced {
-        options.circulation = Circulation::Reduced { edv_ml: edv };
+        builder = builder.reduced(edv);
     }
-    Ok(Prepared {
-        params,
-        options,
-        probes,
-        tolerance: r.tolerance,
-        allow_unconverged: r.allow_unconverged,
-        ventricle: net.description().heart.is_some(),
-    })
+    let simulation = builder.build().map_err(config_error)?;
+    Ok(Prepared { simulation, tolerance: r.tolerance, allow_unconverged: r.allow_unconverged })
 }
 
 /// A finished run: the summary as `summary.json` has it (as JSON text), and the recorded beat.
@@ -294,57 +253,23 @@ pub struct Finished {
 }
 
 /// Run a prepared simulation (no Python here: called with the GIL released).
-pub fn run_simulation(net: &Network, p: Prepared) -> Result<Finished, Fail> {
-    let model = Model::new(net, &p.params, p.options);
-    let mut sim = Simulation::new(model);
-    let started = std::time::Instant::now();
-    let result = sim.run(&p.probes, &mut ()).map_err(map_err!(Kind::Solver, "the simulation stopped"))?;
-    let wall = started.elapsed().as_secs_f64();
-    if !result.converged && !p.allow_unconverged {
+pub fn run_simulation(p: Prepared) -> Result<Finished, Fail> {
+    let result = p.simulation.run().map_err(map_err!(Kind::Solver, "the simulation stopped"))?;
+    if !result.summary.converged && !p.allow_unconverged {
         return Err(fail(
             Kind::Solver,
             format!(
                 "no periodic steady state after {} beats: the last beat-to-beat change of the root pressure was \
                  {:.3} % of pulse pressure, above tolerance {:.3} %. Raise beats, loosen tolerance, or pass \
                  allow_unconverged=True to keep this beat (marked as not converged)",
-                result.beats,
-                100.0 * result.last_change,
+                result.summary.beats,
+                100.0 * result.summary.last_beat_change,
                 100.0 * p.tolerance
             ),
         ));
     }
-    let summary = summary_json(&p.params, &result, wall, p.ventricle);
-    Ok(Finished { summary_json: summary.to_string(), recording: result.recording })
-}
-
-/// The keys and values of the CLI's `summary.json`.
-fn summary_json(params: &Parameters, r: &RunResult, wall: f64, ventricle: bool) -> serde_json::Value {
-    let h = summarize(&r.recording, r.recording.period_s);
-    let sites: serde_json::Map<String, serde_json::Value> =
-        h.sites.iter().map(|(n, s)| (n.clone(), serde_json::to_value(s).expect("serializable"))).collect();
-    let parameters: serde_json::Map<String, serde_json::Value> =
-        PARAMETERS.iter().map(|p| (p.name.to_string(), json!(params.get(p.name).expect("listed")))).collect();
-    json!({
-        "converged": r.converged,
-        "beats": r.beats,
-        "last_beat_change": r.last_change,
-        "heart_rate_bpm": h.heart_rate_bpm,
-        "cardiac_output_l_min": h.cardiac_output_l_min,
-        "stroke_volume_ml": h.stroke_volume_ml,
-        "driven_by": if ventricle { "ventricle" } else { "prescribed inflow" },
-        "ejection_fraction": ventricle.then_some(h.ejection_fraction),
-        "lv_edv_ml": ventricle.then_some(h.lv_edv_ml),
-        "lv_esv_ml": ventricle.then_some(h.lv_esv_ml),
-        "lv_peak_pressure_mmhg": ventricle.then_some(h.lv_peak_pressure_mmhg),
-        "mean_venous_pressure_mmhg": ventricle.then_some(h.mean_venous_pressure_mmhg),
-        "volume_drift_ml": r.volume_drift_ml,
-        "blood_volume_ml": r.blood_volume_ml,
-        "nodes": r.nodes,
-        "steps": r.steps,
-        "wall_seconds": wall,
-        "parameters": parameters,
-        "sites": sites,
-    })
+    let summary_json = serde_json::to_string(&result.summary).expect("a summary serializes");
+    Ok(Finished { summary_json, recording: result.recording })
 }
 
 // ---------------------------------------------------------------------------------------------------------------

@@ -128,7 +128,7 @@ impl PyNetwork {
         };
         let net = self.inner.clone();
         let prepared = bind::prepare_simulation(&net, &request)?;
-        let run = py.detach(move || bind::run_simulation(&net, prepared))?;
+        let run = py.detach(move || bind::run_simulation(prepared))?;
         let waves = PyDict::new(py);
         let rec = run.recording;
         waves.set_item("period_s", rec.period_s)?;

@@ -23,7 +23,7 @@ use sphygmo::estimate::library::{run_point, Library, LibraryHeader, LibraryPhysi
 use sphygmo::estimate::shepard::ShepardOptions;
 use sphygmo::estimate::{screen, Axis, EstimationPoint, ParameterSpace, ScreeningCriteria};
 use sphygmo::network::Network;
-use sphygmo::solver::{Friction, LumpedOptions, Parameters, SolverOptions, Wall};
+use sphygmo::solver::{LumpedOptions, Parameters, SolverOptions};
 use sphygmo::units::{cgs_to_mmhg_per_ml, mmhg_per_ml_to_cgs};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -95,23 +95,15 @@ pub fn plan(net: &Network, r: &PlanRequest) -> Result<LibraryHeader, Fail> {
     let grid = space.grid(r.grid).map_err(map_err!(Kind::Config, "grid"))?;
     let criteria = ScreeningCriteria::new(pair("map_range", r.map_range)?, pair("co_range", r.co_range)?)
         .map_err(map_err!(Kind::Config, ""))?;
-    let base = Parameters::nominal(net.description());
+    let base = Parameters::nominal(net);
     let mut options =
         SolverOptions { cfl: r.cfl, steady_tolerance: r.tolerance, max_beats: r.beats, ..Default::default() };
-    options.apply_description(net.description());
-    match r.friction.as_deref() {
-        None => {}
-        Some("poiseuille") => options.friction = Friction::Poiseuille,
-        Some("zielke") => options.friction = Friction::Zielke,
-        Some(o) => return Err(fail(Kind::Config, format!("friction must be \"poiseuille\" or \"zielke\", not {o:?}"))),
+    options.apply_description(net);
+    if let Some(f) = crate::bind::friction(r.friction.as_deref())? {
+        options.friction = f;
     }
-    match r.wall.as_deref() {
-        None => {}
-        Some("elastic") => options.wall = Wall::Elastic,
-        Some("viscoelastic") => {
-            options.wall = Wall::Viscoelastic(sphygmo::kernels::creep::CreepParameters::thesis())
-        }
-        Some(o) => return Err(fail(Kind::Config, format!("wall must be \"elastic\" or \"viscoelastic\", not {o:?}"))),
+    if let Some(w) = crate::bind::wall(r.wall.as_deref())? {
+        options.wall = w;
     }
     let physics = LibraryPhysics::from_options(&options).map_err(map_err!(Kind::Library, ""))?;
     let pool = rayon::ThreadPoolBuilder::new()
@@ -257,7 +249,7 @@ pub fn run_one(network: &Network, header: &LibraryHeader, point: LibraryPoint) -
     if !header.points.iter().any(|p| *p == point) {
         return Err(fail(Kind::Library, format!("grid point {} is not one of the library's points", point.index)));
     }
-    let base = Parameters::nominal(network.description());
+    let base = Parameters::nominal(network);
     let mut run = run_point(network, &base, &header.physics, &header.features.options(), point);
     run.library = Some(header.identity());
     Ok(run)

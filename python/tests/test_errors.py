@@ -69,7 +69,7 @@ def net():
         ({"hr": 500}, ParameterError, "hr = 500 bpm is outside its allowed range [20, 200] bpm"),
         ({"hr": float("nan")}, ParameterError, "hr = NaN bpm is outside its allowed range"),
         ({"hr": "fast"}, ParameterError, "parameter `hr`: 'fast' is not a number"),
-        ({"svr": 50.0}, ParameterError, "svr = 50 PRU is"),
+        ({"svr": 50.0}, ParameterError, "svr = 50 PRU: svr_scale = 54.79"),
         ({"edv": 100.0}, ParameterError, "`edv` is an estimation parameter of the reduced model; pass reduced=True"),
         ({"reduced": True, "edv": 5.0}, ParameterError, "edv = 5 ml is outside its allowed range [20, 300] ml"),
         ({"svr": 1.0, "svr_scale": 1.0}, ParameterError, "give svr (PRU) or svr_scale, not both"),
