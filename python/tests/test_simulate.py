@@ -69,3 +69,27 @@ def test_networks_from_toml_and_openbf_are_the_clis(sphygmo_bin, tmp_path):
     net = sphygmo.Network.from_openbf(yaml)
     assert net.content_hash == sphygmo.Network.from_toml(converted).content_hash
     assert sphygmo.Network.from_toml(net.to_toml()).content_hash == net.content_hash
+
+
+def test_the_gil_is_released_while_the_model_runs():
+    import threading
+    import time
+
+    net = sphygmo.Network.standard()
+    done = threading.Event()
+    out = {}
+
+    def work():
+        out["result"] = net.simulate(beats=2, friction="poiseuille", wall="elastic", allow_unconverged=True)
+        done.set()
+
+    ticks = 0
+    worker = threading.Thread(target=work)
+    worker.start()
+    while not done.is_set():
+        time.sleep(0.005)
+        ticks += 1
+    worker.join()
+    assert out["result"].summary["beats"] == 2
+    # A run of two beats takes about a second: Python ran alongside it all the while.
+    assert ticks > 20, ticks
