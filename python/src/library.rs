@@ -14,7 +14,7 @@ use pyo3::prelude::*;
 use serde_json::json;
 use sphygmo::analysis::beats::detect_beats;
 use sphygmo::analysis::features::{features_of_beats, FeatureOptions};
-use sphygmo::analysis::record::{assess_beats, check_pressure_mmhg, small_pulse_pressure};
+use sphygmo::analysis::record::{assess_beats, check_pressure_mmhg, coarse_sampling, small_pulse_pressure, BeatWarning};
 use sphygmo::estimate::inversion::{
     assess, feature_values, invert, library_completeness, Feature, InversionOptions, Scaling, Surrogates,
     THESIS_FEATURES,
@@ -374,8 +374,18 @@ pub fn estimate(library: &Library, net: &Network, pressure: &[f64], dt: f64, r: 
     let options = library.header.features.options();
     let beats = detect_beats(pressure, dt, &options.beats).map_err(map_err!(Kind::Analysis, "estimate"))?;
     let set = features_of_beats(pressure, dt, &beats, &options).map_err(map_err!(Kind::Analysis, "estimate"))?;
+    if let Some(note) = coarse_sampling(dt) {
+        warn("coarse_sampling", note);
+    }
     for b in assess_beats(pressure, dt, &beats) {
-        warn("beats", b.to_string());
+        // The CLI's kinds.
+        let kind = match b {
+            BeatWarning::IrregularPeriods { .. } => "irregular_beats",
+            BeatWarning::Dissimilar { .. } => "dissimilar_beats",
+            BeatWarning::LatePeak { .. } => "missed_beats",
+            _ => "unstable_beats",
+        };
+        warn(kind, b.to_string());
     }
     if let Some(m) = small_pulse_pressure(set.mean.pulse_pressure) {
         warn("small_pulse_pressure", m);
