@@ -1,31 +1,22 @@
 //! `sphygmo library`: build the library of runs of Section 4.4 (the reduced distributed model at every kept point
-//! of the screened space) into a directory, resumably, and summarize one.
+//! of the screened space) into a folder, resumably and, for a cluster, in shards; merge shards; summarize one.
 //!
-//! Layout of `--out DIR` (format defined in `sphygmo::estimate::library`): `library.json` (the header: format,
-//! version, network name and content hash, physics, sites, space, screening, feature options, points) and
-//! `runs/point-IIII.json`, one per finished run, IIII its grid index. Each file is written to a temporary name and
-//! renamed, so a build that is stopped, even by kill -9, keeps every finished run whole; a restart with the same
-//! options (and the same network, by content) skips them.
-//!
-//! While a build runs it holds `DIR/.lock` ([`crate::build_lock`]): a second build into the same folder is refused,
-//! and the lock of a build that was killed is taken over with a warning. A run file that is not a whole run of its
-//! point (cut short by a crash of the machine, emptied, garbage, copied from another library) is set aside with a
-//! warning naming it and run again; a header that cannot be read stops the build, naming the file, which is never
-//! overwritten.
+//! The folder (`library.json`, `runs/point-IIII.json`, `library.parquet`, the `.lock`) is `sphygmo-store`'s, which
+//! documents its format and guarantees (atomic writes, resume, the lock, corrupt-run handling, merging); the header
+//! and the runs are defined in `sphygmo::estimate::library`. This module parses the arguments, shows progress and
+//! prints what the store returns.
 
-use crate::build_lock::{describe, Acquired, BuildLock};
 use crate::network_cmd::NetworkArg;
-use crate::output::{command_line, ensure_dir, sha256_hex, update_manifest, write_atomic, InputRecord};
+use crate::output::{command_line, sha256_hex, update_manifest, InputRecord};
 use crate::simulate_cmd::PhysicsArgs;
 use crate::space_cmd::ScreenedSpaceArgs;
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use sphygmo::analysis::features::FeatureOptions;
-use sphygmo::estimate::library::{run_point, Library, LibraryHeader, LibraryPhysics, LibraryPoint, LibraryRun};
-use sphygmo::estimate::screen;
+use sphygmo::estimate::library::{plan, Library, LibraryPhysics, LibraryPoint, LibraryRun};
 use sphygmo::network::Network;
-use sphygmo::solver::{LumpedOptions, Parameters, SolverOptions};
+use sphygmo::solver::SolverOptions;
+use sphygmo_store::{LibraryDir, Shard, TableStatus, HEADER_FILE, TABLE_FILE};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -35,10 +26,13 @@ use std::time::Instant;
 #[derive(Subcommand)]
 pub enum LibraryCommand {
     /// Run the reduced distributed model (Section 4.3) at every point of the screened space (Section 4.4) and keep
-    /// one steady beat of pressure (mmHg) and its features at each site; resumable.
+    /// one steady beat of pressure (mmHg) and its features at each site; resumable; with --shard K/N, one shard.
     Build(BuildArgs),
-    /// Summarize a library: its physics, points, finished, failed, missing and unreadable runs, run times, sites and
-    /// network content hash.
+    /// Merge library folders (the shards of one library) into a new whole library: run files copied byte for
+    /// byte, the Parquet table written; fails (after writing) if points are missing, unless --partial.
+    Merge(MergeArgs),
+    /// Summarize a library: its physics, points, finished, failed, missing and unreadable runs, run times, sites,
+    /// network content hash, shard, and whether its Parquet table is current.
     Show {
         /// The library directory.
         dir: PathBuf,
@@ -59,6 +53,12 @@ pub struct BuildArgs {
     /// points, and a later build runs the rest.
     #[arg(long, value_name = "K")]
     pub limit: Option<usize>,
+    /// Build only shard K of N (1-based) into --out: the points at positions K-1, K-1+N, ... of the library's
+    /// point list (strided, so that every shard gets the same mix of slow and fast runs). Merge the N folders with
+    /// `sphygmo library merge`. For a Slurm array job: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT with
+    /// --array=1-N.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
     #[command(flatten)]
     pub physics: PhysicsArgs,
     /// Fraction of the Courant limit used for the time step.
@@ -75,88 +75,40 @@ pub struct BuildArgs {
     pub screened: ScreenedSpaceArgs,
 }
 
+#[derive(Args)]
+pub struct MergeArgs {
+    /// The merged library's folder: must not exist, or be empty.
+    #[arg(long, value_name = "OUT")]
+    pub out: PathBuf,
+    /// The folders to merge (the shards of one library, in any order).
+    #[arg(required = true, value_name = "DIR")]
+    pub dirs: Vec<PathBuf>,
+    /// Succeed even if points are missing (a shard not given, or runs a shard did not finish); a later
+    /// `library build --out OUT` with the library's options runs them.
+    #[arg(long)]
+    pub partial: bool,
+}
+
 pub fn run(cmd: LibraryCommand) -> Result<ExitCode> {
     match cmd {
         LibraryCommand::Build(args) => build(args),
+        LibraryCommand::Merge(args) => merge(args),
         LibraryCommand::Show { dir } => show(&dir),
     }
 }
 
-fn run_path(dir: &Path, index: usize) -> PathBuf {
-    dir.join("runs").join(format!("point-{index:04}.json"))
-}
-
-/// Read a library directory: its header and every run file there is. A run file that is not a whole run of its point
-/// (cut short, empty, garbage, another point's or library's) is set aside in [`Library::rejected`], not an error; a
-/// header that cannot be read is an error naming it, and the file is left as it is.
-fn read_library(dir: &Path) -> Result<Library> {
-    let path = dir.join("library.json");
-    let bytes = match std::fs::read(&path) {
-        Ok(bytes) => bytes,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => bail!(
-            "cannot read {} (is {} a library? build one with `sphygmo library build`)",
-            path.display(),
-            dir.display()
-        ),
-        Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
-    };
-    let header: LibraryHeader = serde_json::from_slice(&bytes).with_context(|| {
-        format!(
-            "{} is not a library header (corrupt or cut short); it is left as it is: restore it, or build into \
-             another folder",
-            path.display()
-        )
-    })?;
-    header.check_format().with_context(|| path.display().to_string())?;
-    let mut files = Vec::new();
-    for p in &header.points {
-        let path = run_path(dir, p.index);
-        match std::fs::read(&path) {
-            Ok(bytes) => files.push((p.index, bytes)),
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-            Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
-        }
+fn warn(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {w}");
     }
-    Library::from_run_files(header, files).with_context(|| format!("library {}", dir.display()))
 }
 
-/// [`read_library`], with a warning on standard error for every run file set aside (the readers: `library show`,
-/// `estimate`, `selftest`).
+/// Read a library folder for `estimate`, `selftest` and `show`, with a warning on standard error for every run
+/// file set aside (and for a shard's folder).
 pub fn load_library(dir: &Path) -> Result<Library> {
-    let library = read_library(dir)?;
-    for r in &library.rejected {
-        eprintln!(
-            "warning: {} {}: left out (`sphygmo library build` with the library's options runs it again)",
-            run_path(dir, r.index).display(),
-            r.problem
-        );
-    }
+    let (library, warnings) = sphygmo_store::open(dir)?;
+    warn(&warnings);
     Ok(library)
-}
-
-/// A new library goes into an empty folder (or one that does not exist): a folder holding other files (a
-/// `simulate` output, say) is refused rather than mixed with a library.
-fn refuse_foreign_folder(dir: &Path, header_path: &Path) -> Result<()> {
-    if header_path.exists() || !dir.exists() {
-        return Ok(());
-    }
-    if !dir.is_dir() {
-        bail!("--out {} is a file, not a folder", dir.display());
-    }
-    let foreign: Vec<String> = std::fs::read_dir(dir)
-        .with_context(|| format!("cannot read {}", dir.display()))?
-        .flatten()
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| !matches!(n.as_str(), "runs" | ".lock" | crate::output::MANIFEST) && !n.starts_with(".sphygmo"))
-        .collect();
-    if !foreign.is_empty() {
-        bail!(
-            "--out {} holds other files ({}) and no library.json: a library needs a folder of its own",
-            dir.display(),
-            foreign.iter().take(5).cloned().collect::<Vec<_>>().join(", ")
-        );
-    }
-    Ok(())
 }
 
 /// The library's network (the embedded standard case unless --network), checked against the header: by name and
@@ -188,72 +140,42 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
         bail!("--beats must be at least 2");
     }
     let net = args.network.load()?;
-    let base = Parameters::nominal(net.description());
     let mut options =
         SolverOptions { cfl: args.cfl, steady_tolerance: args.tolerance, max_beats: args.beats, ..Default::default() };
     args.physics.apply(&mut options, net.description())?;
     let physics = LibraryPhysics::from_options(&options)?;
-    let (space, grid, criteria) = args.screened.resolve()?;
-    // The arguments checked, the lock before anything reads or writes the folder (and before the screening,
-    // so that a refused build stops at once).
-    ensure_dir(&args.out)?;
-    let (_lock, acquired) = BuildLock::acquire(&args.out)?;
-    if let Acquired::TakenOver { previous } = acquired {
-        eprintln!(
-            "warning: took over the lock {} of a library build that is no longer running ({}); its finished runs \
-             are kept",
-            BuildLock::path_in(&args.out).display(),
-            describe(&previous)
-        );
-    }
-    remove_partial_files(&args.out);
+    let (_space, grid, criteria) = args.screened.resolve()?;
+    // The arguments checked, the lock before anything reads or writes the folder (and before the screening, so that
+    // a refused build stops at once).
+    let (locked, warnings) = LibraryDir::lock(&args.out)?;
+    warn(&warnings);
 
     let started = Instant::now();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build()?;
-    let screening = pool
-        .install(|| screen(&net, &base, &grid, criteria, &LumpedOptions::default(), &|| {}))
-        .context("the screening cannot run")?;
-    let kept = screening.kept();
+    let header = pool.install(|| plan(&net, physics, &grid, criteria)).context("the screening cannot run")?;
     println!(
         "screened {} grid points in the reduced lumped model: {} kept ({:.1} s)",
         grid.len(),
-        kept.len(),
+        header.points.len(),
         started.elapsed().as_secs_f64()
     );
-    let points: Vec<LibraryPoint> = kept.iter().map(|k| LibraryPoint { index: k.index, point: k.point }).collect();
-    let features = FeatureOptions::default();
-    let header = LibraryHeader::new(&net, physics, &space, args.screened.grid, criteria, &features, points);
-
-    let header_path = args.out.join("library.json");
-    refuse_foreign_folder(&args.out, &header_path)?;
-    ensure_dir(&args.out.join("runs"))?;
-    // A header that exists is never overwritten: resumed if it matches, else the build stops (read_library names a
-    // corrupt one).
-    if header_path.exists() {
-        let existing = read_library(&args.out)?;
-        existing
-            .header
-            .compatible(&header)
-            .with_context(|| format!("cannot resume {}: use another --out, or the same options", args.out.display()))?;
-    } else {
-        write_atomic(&header_path, (serde_json::to_string_pretty(&header)? + "\n").as_bytes())?;
-    }
-    let existing = read_library(&args.out)?;
-    for r in &existing.rejected {
-        eprintln!("warning: {} {}: set aside, to be run again", run_path(&args.out, r.index).display(), r.problem);
-    }
-    let done: Vec<usize> = existing.runs.iter().map(|r| r.index).collect();
-    let mut todo: Vec<LibraryPoint> = header.points.iter().filter(|p| !done.contains(&p.index)).copied().collect();
+    let (dir, mut todo, warnings) = locked.begin(&header, args.shard)?;
+    warn(&warnings);
+    let header = dir.header().clone();
+    let held = header.folder_points().len();
     let remaining = todo.len();
+    let done = held - remaining;
     if let Some(k) = args.limit {
         todo.truncate(k);
     }
+    let what = match header.shard {
+        None => format!("{held} points"),
+        Some(s) => format!("shard {s}, {held} of {} points", header.points.len()),
+    };
     println!(
-        "library {}: {} points, {} already run, {} to run (of {remaining} remaining) on {} thread(s); physics {:?} \
+        "library {}: {what}, {done} already run, {} to run (of {remaining} remaining) on {} thread(s); physics {:?} \
          friction, {:?} wall, steady to {} of pulse pressure",
         args.out.display(),
-        header.points.len(),
-        done.len(),
         todo.len(),
         args.threads,
         physics.friction,
@@ -266,7 +188,6 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
         ProgressStyle::with_template("{spinner} {pos}/{len} runs {wide_msg} [{elapsed} / eta {eta}]")
             .expect("valid template"),
     );
-    let identity = header.identity();
     let next = AtomicUsize::new(0);
     let finished: Mutex<Vec<LibraryRun>> = Mutex::new(Vec::new());
     let error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
@@ -278,14 +199,10 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
                     break;
                 }
                 let i = next.fetch_add(1, Ordering::SeqCst);
-                let Some(&p) = todo.get(i) else { break };
-                let run =
-                    LibraryRun { library: Some(identity.clone()), ..run_point(&net, &base, &physics, &features, p) };
-                let written = serde_json::to_string(&run)
-                    .map_err(anyhow::Error::from)
-                    .and_then(|text| write_atomic(&run_path(&args.out, p.index), (text + "\n").as_bytes()));
-                if let Err(e) = written {
-                    *error.lock().expect("not poisoned") = Some(e);
+                let Some(&p): Option<&LibraryPoint> = todo.get(i) else { break };
+                let run = header.run(&net, p);
+                if let Err(e) = dir.write_run(&run) {
+                    *error.lock().expect("not poisoned") = Some(e.into());
                     break;
                 }
                 if let Some(reason) = run.failed() {
@@ -306,7 +223,7 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
     let failed = finished.iter().filter(|r| r.failed().is_some()).count();
     let unconverged = finished.iter().filter(|r| !r.converged() && r.failed().is_none()).count();
     if finished.is_empty() {
-        println!("nothing run: {} of {} points are in the library", done.len(), header.points.len());
+        println!("nothing run: {done} of {held} points are in the library");
     } else {
         let per_run = finished.iter().map(|r| r.wall_s).sum::<f64>() / finished.len() as f64;
         println!(
@@ -322,18 +239,56 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
             args.beats
         );
     }
-    let library = load_library(&args.out)?;
+    // Read back, the Parquet table written, the lock released.
+    let library = dir.finish()?;
+    for r in &library.rejected {
+        eprintln!(
+            "warning: {} {}: left out (a build with the library's options runs it again)",
+            sphygmo_store::run_path(&args.out, r.index).display(),
+            r.problem
+        );
+    }
     print!("{}", summary(&library));
     // The folder's manifest records the header (which lists the points; each run file is checked against it on
-    // reading) with the build's command and the network's file hash.
-    let header_bytes = std::fs::read(&header_path).with_context(|| format!("cannot read {}", header_path.display()))?;
-    update_manifest(
-        &args.out,
-        "library build",
-        &command_line(),
-        &[InputRecord::network(args.network.network.as_deref())?],
-        &[("library.json".to_string(), header_bytes.len(), sha256_hex(&header_bytes))],
-    )?;
+    // reading) and the table, with the build's command and the network's file hash.
+    record(&args.out, "library build", &[InputRecord::network(args.network.network.as_deref())?])?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Record a library folder's header and table in its manifest as the set `set`.
+fn record(dir: &Path, set: &str, inputs: &[InputRecord]) -> Result<()> {
+    let mut files = Vec::new();
+    for name in [HEADER_FILE, TABLE_FILE] {
+        let path = dir.join(name);
+        let bytes = std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        files.push((name.to_string(), bytes.len(), sha256_hex(&bytes)));
+    }
+    update_manifest(dir, set, &command_line(), inputs, &files)
+}
+
+fn merge(args: MergeArgs) -> Result<ExitCode> {
+    let (library, warnings) = sphygmo_store::merge_with_warnings(&args.out, &args.dirs)?;
+    warn(&warnings);
+    let inputs = args
+        .dirs
+        .iter()
+        .map(|d| InputRecord::file("library header", &d.join(HEADER_FILE)))
+        .collect::<Result<Vec<_>>>()?;
+    record(&args.out, "library merge", &inputs)?;
+    println!("merged {} folder(s) into {}", args.dirs.len(), args.out.display());
+    print!("{}", summary(&library));
+    let missing = library.missing();
+    if !missing.is_empty() && !args.partial {
+        bail!(
+            "{} of the library's {} points are missing from {} (written all the same): merge the missing shards' \
+             folders too, build them into it (`sphygmo library build --out {}` with the library's options), or \
+             pass --partial to accept a partial library",
+            missing.len(),
+            library.header.points.len(),
+            args.out.display(),
+            args.out.display()
+        );
+    }
     Ok(ExitCode::SUCCESS)
 }
 
@@ -374,21 +329,6 @@ fn summary(library: &Library) -> String {
     s
 }
 
-/// Remove the temporary files (`.NAME.partial-PID…`) that a killed build left in `dir` and `dir/runs`. Called with
-/// the lock held, so no other build is writing them; a file that cannot be removed is left (it is never read).
-fn remove_partial_files(dir: &Path) {
-    for d in [dir.to_path_buf(), dir.join("runs")] {
-        let Ok(entries) = std::fs::read_dir(&d) else { continue };
-        for e in entries.flatten() {
-            let name = e.file_name();
-            let name = name.to_string_lossy();
-            if name.starts_with('.') && name.contains(".partial-") {
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
-    }
-}
-
 fn show(dir: &Path) -> Result<ExitCode> {
     let library = load_library(dir)?;
     print!("{}", summary(&library));
@@ -400,6 +340,24 @@ fn show(dir: &Path) -> Result<ExitCode> {
              only; a resume is refused)",
             library.header.version
         ),
+    }
+    if let Some(shard) = library.header.shard {
+        println!(
+            "shard {shard}: {} of {} points (merge the shards with `sphygmo library merge`)",
+            library.header.folder_points().len(),
+            library.header.points.len()
+        );
+    }
+    let table = dir.join(TABLE_FILE);
+    match sphygmo_store::table_status(dir)? {
+        TableStatus::Absent => println!("table: none ({TABLE_FILE} is written when a build finishes, and by a merge)"),
+        TableStatus::Current => println!("table: {}, current", table.display()),
+        TableStatus::Stale => println!(
+            "table: {}, stale (made from other runs: a build with the library's options rewrites it)",
+            table.display()
+        ),
+        TableStatus::Unreadable(why) => println!("table: {}, unreadable ({why})", table.display()),
+        _ => println!("table: {}", table.display()),
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -4,7 +4,6 @@
 mod analyze_cmd;
 mod bench_cmd;
 mod benchmark_cmd;
-mod build_lock;
 mod estimate_cmd;
 mod import_cmd;
 mod library_cmd;

@@ -1,34 +1,12 @@
 //! Output files that are never seen half-written: each is written to a temporary file in the same folder, then
-//! renamed over the target (a rename within one file system is atomic).
+//! renamed over the target (a rename within one file system is atomic; the implementation is
+//! `sphygmo_store::atomic`'s), and output folders' sets and manifests.
 
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 
-/// The temporary sibling of `path`, keeping its extension (plotters picks the image format from it).
-pub fn temp_sibling(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let ext = path.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
-    path.with_file_name(format!(".{name}.partial-{}{ext}", std::process::id()))
-}
-
-/// Move a finished temporary file into place, removing it if that fails.
-pub fn commit(temp: &Path, path: &Path) -> Result<()> {
-    std::fs::rename(temp, path)
-        .inspect_err(|_| {
-            let _ = std::fs::remove_file(temp);
-        })
-        .with_context(|| format!("cannot move {} into place as {}", temp.display(), path.display()))
-}
-
-/// Write `bytes` to `path` atomically.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let temp = temp_sibling(path);
-    if let Err(e) = std::fs::write(&temp, bytes) {
-        let _ = std::fs::remove_file(&temp);
-        return Err(e).with_context(|| format!("cannot write {}", path.display()));
-    }
-    commit(&temp, path)
-}
+/// Atomic writes (a temporary sibling, then a rename): one implementation, the library folder's.
+pub use sphygmo_store::atomic::{commit, ensure_dir, temp_sibling, write_atomic};
 
 /// Check, before any work, that `path` can take one output file: not a folder, not one of `inputs`, its folder
 /// existing (or creatable).
@@ -46,11 +24,6 @@ pub fn check_file_target(path: &Path, flag: &str, inputs: &[&Path]) -> Result<()
         ensure_dir(parent)?;
     }
     Ok(())
-}
-
-/// Create an output directory (and its parents), with a clear error.
-pub fn ensure_dir(dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create output directory {}", dir.display()))
 }
 
 pub use sphygmo::network::column_prefix;
@@ -327,7 +300,7 @@ pub fn update_manifest(
         );
     }
     let text = serde_json::to_string_pretty(&manifest)? + "\n";
-    write_atomic(&path, text.as_bytes())
+    Ok(write_atomic(&path, text.as_bytes())?)
 }
 
 /// `time` as an ISO 8601 UTC timestamp (seconds), without a date-time dependency.

@@ -317,3 +317,81 @@ fn a_new_library_is_not_mixed_into_a_folder_of_other_outputs() {
     assert!(!dir.join("library.json").exists() && !dir.join("runs").exists(), "something was written");
     fs::remove_dir_all(dir).ok();
 }
+
+/// The runs of a library folder's run files, by name, as bytes.
+fn run_bytes(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    run_files(dir)
+        .into_iter()
+        .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), fs::read(&p).unwrap()))
+        .collect()
+}
+
+#[test]
+fn four_shards_merged_are_the_unsharded_build_point_by_point() {
+    let tmp = temp_dir("library-shards");
+    // The unsharded build of the first four points, and four shards of one run each: shard K's first point is the
+    // library's (K-1)-th (strided), so together they run the same four points.
+    let whole = tmp.join("whole");
+    let o = build(&whole, 4, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let shards: Vec<PathBuf> = (1..=4).map(|k| tmp.join(format!("shard-{k}"))).collect();
+    for (k, dir) in shards.iter().enumerate() {
+        let shard = format!("{}/4", k + 1);
+        let o = build(dir, 1, &["--shard", &shard]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let said = stdout(&o);
+        assert!(said.contains(&format!("shard {shard}, 15 of 60 points, 0 already run, 1 to run")), "{said}");
+        let o = sphygmo(&["library", "show", dir.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(stdout(&o).contains(&format!("shard {shard}: 15 of 60 points")), "{}", stdout(&o));
+        assert!(stdout(&o).contains("library.parquet, current"), "{}", stdout(&o));
+        assert!(stdout(&o).contains("1 run, 1 converged, 0 not steady, 0 failed, 14 missing"), "{}", stdout(&o));
+    }
+    // A shard folder resumed as another shard: refused, nothing run.
+    let err = failed_with(&build(&shards[0], 1, &["--shard", "2/4"]), 1);
+    assert!(err.contains("cannot resume") && err.contains("shard: shard 1/4 (this build: shard 2/4)"), "{err}");
+    let err = failed_with(&build(&shards[0], 1, &["--shard", "5/4"]), 2);
+    assert!(err.contains("5/4"), "{err}");
+
+    // Merged without --partial: written, the 56 missing points named, exit 1.
+    let merged = tmp.join("merged");
+    let mut args = vec!["library", "merge", "--out", merged.to_str().unwrap()];
+    args.extend(shards.iter().map(|s| s.to_str().unwrap()));
+    let err = failed_with(&sphygmo(&args), 1);
+    assert!(err.contains("56 of the library's 60 points are missing") && err.contains("--partial"), "{err}");
+    assert!(merged.join("library.json").exists());
+    // The merged run files are the shards' byte for byte, and the unsharded build's point by point (all but the
+    // wall time); the header is the unsharded build's byte for byte.
+    let mut from_shards: Vec<_> = shards.iter().flat_map(|s| run_bytes(s)).collect();
+    from_shards.sort();
+    assert_eq!(run_bytes(&merged), from_shards);
+    assert_eq!(runs_without_wall_time(&merged), runs_without_wall_time(&whole));
+    assert_eq!(runs_without_wall_time(&merged).len(), 4);
+    assert_eq!(fs::read(merged.join("library.json")).unwrap(), fs::read(whole.join("library.json")).unwrap());
+    let o = sphygmo(&["library", "show", merged.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("4 run, 4 converged, 0 not steady, 0 failed, 56 missing"), "{}", stdout(&o));
+    let said = stdout(&o);
+    assert!(!said.lines().any(|l| l.starts_with("shard")) && said.contains("library.parquet, current"), "{said}");
+    // With --partial it succeeds (into a new folder); into a folder that is not empty it is refused.
+    let partial = tmp.join("partial");
+    let mut args = vec!["library", "merge", "--partial", "--out", partial.to_str().unwrap()];
+    args.extend(shards.iter().map(|s| s.to_str().unwrap()));
+    let o = sphygmo(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(run_bytes(&partial), from_shards);
+    let err = failed_with(&sphygmo(&args), 1);
+    assert!(err.contains("not an empty folder"), "{err}");
+    // A folder given twice, or folders that overlap (a shard and the whole library): refused, nothing written.
+    let twice = tmp.join("twice");
+    let (s1, t, w) = (shards[0].to_str().unwrap(), twice.to_str().unwrap(), whole.to_str().unwrap());
+    let err = failed_with(&sphygmo(&["library", "merge", "--out", t, s1, s1]), 1);
+    assert!(err.contains("is given twice"), "{err}");
+    let err = failed_with(&sphygmo(&["library", "merge", "--out", t, s1, w]), 1);
+    assert!(err.contains("both hold grid point"), "{err}");
+    assert!(!twice.exists());
+    // A merged library is a whole one: a build resumes it.
+    let o = build(&merged, 0, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("library ") && stdout(&o).contains("60 points, 4 already run"), "{}", stdout(&o));
+}

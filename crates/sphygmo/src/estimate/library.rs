@@ -17,7 +17,15 @@
 //! ([`network_hash`]), the physics, the sites, the space's ranges, the screening that chose the points, the feature
 //! options, and the points with their grid indices), and one [`LibraryRun`] per point (`runs/point-IIII.json`, IIII
 //! its grid index). Files are written whole; a build that stops keeps the runs it finished, and a restart with the
-//! same header skips them.
+//! same header skips them. The folder itself (locking, atomic writes, sharding, merging, the Parquet table) is the
+//! `sphygmo-store` crate's.
+//!
+//! **Planning and running** are here so that every front end builds the same library: [`plan`] screens the space and
+//! makes the header, [`LibraryHeader::run`] runs one of its points (what a worker calls).
+//!
+//! **Shards** ([`Shard`]): a library may be built in N parts, each in its own folder, whose header is the whole
+//! library's with `shard` = K/N added; such a folder holds only its shard's points ([`LibraryHeader::holds`]:
+//! every N-th, from position K−1). A whole library's header has no `shard` field, so it reads as before.
 //!
 //! **Versions.** Version 2 added the network's content hash. A version-1 header (no hash) is still read, so that
 //! an existing library can be shown and estimated from (the CLI warns that only the network's name is checked), but
@@ -30,11 +38,15 @@
 //!
 //! The library never touches files: it (de)serializes and checks; the CLI reads and writes.
 
-use super::space::{model_parameters, Axis, EstimationPoint, ParameterSpace, ScreeningCriteria};
+use super::space::{
+    model_parameters, screen, Axis, EstimationPoint, Grid, ParameterSpace, ScreeningCriteria, SpaceError,
+};
 use crate::analysis::features::{periodic_features, FeatureOptions, Features};
 use crate::kernels::creep::CreepParameters;
 use crate::network::Network;
-use crate::solver::{Circulation, Friction, MemoryKind, Model, Parameters, Probe, Simulation, SolverOptions, Wall};
+use crate::solver::{
+    Circulation, Friction, LumpedOptions, MemoryKind, Model, Parameters, Probe, Simulation, SolverOptions, Wall,
+};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -101,6 +113,10 @@ pub enum LibraryError {
     ForeignRun { index: usize },
     #[error("the library has no converged run with features at site `{site}`{known}")]
     NoRuns { site: String, known: String },
+    #[error("shard `{text}` is not K/N with 1 <= K <= N: {why}")]
+    Shard { text: String, why: String },
+    #[error("the space cannot be screened: {0}")]
+    Space(#[from] SpaceError),
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -208,6 +224,58 @@ pub struct LibraryPoint {
     pub point: EstimationPoint,
 }
 
+/// One of N parts of a library, for builds spread over the jobs of a cluster (a Slurm array job, say): shard K of N
+/// (1-based, written `K/N`) holds the header's points at positions K−1, K−1+N, K−1+2N, … of [`LibraryHeader::points`].
+///
+/// **Why strided**, not contiguous blocks: the points are in grid order, and the cost of a run follows the grid (a
+/// slow heart rate means long beats and more steps per beat; the heart rate is the slowest-varying axis of the grid
+/// index), so a block of consecutive points would give one shard all the slow runs. Taking every N-th point gives
+/// each shard the same mix, and the shards' sizes differ by at most one point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Shard {
+    /// K, from 1.
+    pub index: usize,
+    /// N.
+    pub count: usize,
+}
+
+impl Shard {
+    /// Shard `index` of `count`, checked: 1 <= index <= count.
+    pub fn new(index: usize, count: usize) -> Result<Shard, LibraryError> {
+        if index == 0 || count == 0 || index > count {
+            return Err(LibraryError::Shard {
+                text: format!("{index}/{count}"),
+                why: "K counts from 1 and cannot exceed N".into(),
+            });
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// Whether the point at `position` of the header's point list is this shard's.
+    pub fn holds(&self, position: usize) -> bool {
+        position % self.count == self.index - 1
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+impl std::str::FromStr for Shard {
+    type Err = LibraryError;
+
+    /// `K/N`, e.g. `2/4` (spaces around the numbers allowed).
+    fn from_str(text: &str) -> Result<Shard, LibraryError> {
+        let bad = |why: &str| LibraryError::Shard { text: text.into(), why: why.into() };
+        let (k, n) = text.split_once('/').ok_or_else(|| bad("no `/`"))?;
+        let k: usize = k.trim().parse().map_err(|_| bad("K is not a whole number"))?;
+        let n: usize = n.trim().parse().map_err(|_| bad("N is not a whole number"))?;
+        Shard::new(k, n).map_err(|_| bad("K counts from 1 and cannot exceed N"))
+    }
+}
+
 /// An axis's range, for the header.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AxisRange {
@@ -257,7 +325,12 @@ pub struct LibraryHeader {
     pub map_range_mmhg: (f64, f64),
     pub co_range_ml_s: (f64, f64),
     pub features: FeatureSettings,
+    /// Every point of the library, in grid order (a shard's header lists them all too).
     pub points: Vec<LibraryPoint>,
+    /// The part of the library this folder holds ([`Shard`]); absent for a whole library, so that a whole
+    /// library's header is as it was before shards existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<Shard>,
 }
 
 impl LibraryHeader {
@@ -287,7 +360,33 @@ impl LibraryHeader {
             co_range_ml_s: criteria.co_ml_s,
             features: FeatureSettings::of(features),
             points,
+            shard: None,
         }
+    }
+
+    /// The same header for shard `shard` of the library (`None`: the whole library).
+    pub fn with_shard(&self, shard: Option<Shard>) -> LibraryHeader {
+        LibraryHeader { shard, ..self.clone() }
+    }
+
+    /// Whether the point at `position` of [`LibraryHeader::points`] belongs in this folder: all do in a whole
+    /// library, every N-th in a shard's.
+    pub fn holds(&self, position: usize) -> bool {
+        self.shard.is_none_or(|s| s.holds(position))
+    }
+
+    /// The points this folder holds (all, or its shard's), in grid order.
+    pub fn folder_points(&self) -> Vec<LibraryPoint> {
+        self.points.iter().enumerate().filter(|(k, _)| self.holds(*k)).map(|(_, p)| *p).collect()
+    }
+
+    /// Run the library's model at `point` (one of its points): [`run_point`] with the network's nominal parameters,
+    /// the header's physics and feature options, the run marked with the library's [`LibraryHeader::identity`].
+    /// What a build's worker calls, in the CLI and in Python alike.
+    pub fn run(&self, network: &Network, point: LibraryPoint) -> LibraryRun {
+        let base = Parameters::nominal(network.description());
+        let run = run_point(network, &base, &self.physics, &self.features.options(), point);
+        LibraryRun { library: Some(self.identity()), ..run }
     }
 
     /// Check the format and version of a header read from a file: a version this code reads, and, from version 2,
@@ -353,14 +452,18 @@ impl LibraryHeader {
                 ),
             });
         }
-        match self.points.iter().find(|p| p.index == index) {
-            Some(p) if run.index == index && run.point == p.point => Ok(run),
+        let found = self.points.iter().enumerate().find(|(_, p)| p.index == index);
+        match found {
+            Some((k, p)) if run.index == index && run.point == p.point && self.holds(k) => Ok(run),
             expected => Err(RunProblem::Foreign {
                 found_index: run.index,
                 found: run.point,
-                expected: match expected {
-                    Some(p) => format!("grid point {index} at {:?}", p.point),
-                    None => format!("no run: grid point {index} is not one of the library's points"),
+                expected: match (expected, self.shard) {
+                    (Some((k, _)), Some(shard)) if !self.holds(k) => {
+                        format!("no run: grid point {index} is not one of shard {shard}'s points")
+                    }
+                    (Some((_, p)), _) => format!("grid point {index} at {:?}", p.point),
+                    (None, _) => format!("no run: grid point {index} is not one of the library's points"),
                 },
             }),
         }
@@ -414,6 +517,14 @@ impl LibraryHeader {
                 field: "point set",
                 existing: "other points".into(),
                 requested: "these points".into(),
+            });
+        }
+        if self.shard != other.shard {
+            let name = |s: Option<Shard>| s.map_or("the whole library".to_string(), |s| format!("shard {s}"));
+            return Err(LibraryError::Mismatch {
+                field: "shard",
+                existing: name(self.shard),
+                requested: name(other.shard),
             });
         }
         Ok(())
@@ -524,6 +635,31 @@ pub struct Completeness {
     pub missing: usize,
 }
 
+/// Plan a library build (Section 4.4): screen `grid` with the reduced lumped model (the network's nominal
+/// parameters for everything the grid does not set, [`LumpedOptions::default`]; in parallel on the current rayon
+/// pool), keep the physiological points of `criteria`, and return the header of the library of those points with
+/// `physics` and the default feature options: what `sphygmo library build` and the Python package both start from,
+/// so that the same options give the same header, byte for byte, wherever it is planned.
+pub fn plan(
+    network: &Network,
+    physics: LibraryPhysics,
+    grid: &Grid,
+    criteria: ScreeningCriteria,
+) -> Result<LibraryHeader, LibraryError> {
+    let base = Parameters::nominal(network.description());
+    let screening = screen(network, &base, grid, criteria, &LumpedOptions::default(), &|| {})?;
+    let points = screening.kept().iter().map(|k| LibraryPoint { index: k.index, point: k.point }).collect();
+    Ok(LibraryHeader::new(
+        network,
+        physics,
+        grid.space(),
+        grid.points_per_axis(),
+        criteria,
+        &FeatureOptions::default(),
+        points,
+    ))
+}
+
 /// The network's named sites as probes.
 pub fn site_probes(network: &Network) -> Vec<Probe> {
     network
@@ -597,7 +733,12 @@ impl Library {
     pub fn new(header: LibraryHeader, mut runs: Vec<LibraryRun>) -> Result<Library, LibraryError> {
         header.check_format()?;
         for r in &runs {
-            if !header.points.iter().any(|p| p.index == r.index && p.point == r.point) {
+            if !header
+                .points
+                .iter()
+                .enumerate()
+                .any(|(k, p)| p.index == r.index && p.point == r.point && header.holds(k))
+            {
                 return Err(LibraryError::ForeignRun { index: r.index });
             }
         }
@@ -635,7 +776,7 @@ impl Library {
         let usable = self.runs.iter().filter(|r| r.converged()).count();
         let failed = self.failed();
         let not_converged = self.not_converged();
-        let expected = self.header.points.len();
+        let expected = self.header.folder_points().len();
         let rejected = self.rejected.len();
         Completeness {
             expected,
@@ -661,6 +802,16 @@ impl Library {
             });
         }
         Ok(out)
+    }
+
+    /// The grid indices of this folder's points with neither a run nor a run file set aside: not run yet.
+    pub fn missing(&self) -> Vec<usize> {
+        self.header
+            .folder_points()
+            .iter()
+            .map(|p| p.index)
+            .filter(|&i| !self.runs.iter().any(|r| r.index == i) && !self.rejected.iter().any(|r| r.index == i))
+            .collect()
     }
 
     pub fn failed(&self) -> usize {
@@ -736,6 +887,48 @@ mod tests {
         assert_eq!(Library::new(h.clone(), vec![run]).unwrap_err(), LibraryError::ForeignRun { index: 6 });
         let bad = LibraryHeader { version: 99, ..h };
         assert!(bad.check_format().unwrap_err().to_string().contains("version 99"));
+    }
+
+    #[test]
+    fn shards_are_strided_disjoint_and_cover_the_points() {
+        assert_eq!("2/4".parse::<Shard>().unwrap(), Shard { index: 2, count: 4 });
+        assert_eq!(" 1 / 1 ".parse::<Shard>().unwrap().to_string(), "1/1");
+        for bad in ["0/4", "5/4", "1/0", "2", "a/4", "2/b", "-1/4", ""] {
+            let e = bad.parse::<Shard>().unwrap_err();
+            assert!(matches!(e, LibraryError::Shard { .. }) && e.to_string().contains(bad), "{bad}: {e}");
+        }
+        let h = one_point_header();
+        assert_eq!(h.folder_points(), h.points);
+        let positions = |k: usize| -> Vec<usize> {
+            let s = h.with_shard(Some(Shard::new(k, 2).unwrap()));
+            s.folder_points().iter().map(|p| p.index).collect()
+        };
+        assert_eq!(positions(1), [5, 12]);
+        assert_eq!(positions(2), [9]);
+        // A shard's header refuses another shard and the whole library, and its runs are only its points'.
+        let one = h.with_shard(Some(Shard::new(1, 2).unwrap()));
+        let two = h.with_shard(Some(Shard::new(2, 2).unwrap()));
+        let e = one.compatible(&two).unwrap_err().to_string();
+        assert!(e.contains("different shard: shard 1/2 (this build: shard 2/2)"), "{e}");
+        assert!(h.compatible(&one).unwrap_err().to_string().contains("the whole library"));
+        let run = LibraryRun {
+            index: 9,
+            point: h.points[1].point,
+            outcome: RunOutcome::Failed { reason: "x".into() },
+            wall_s: 0.0,
+            library: Some(h.identity()),
+        };
+        let bytes = serde_json::to_vec(&run).unwrap();
+        assert!(two.read_run(9, &bytes).is_ok() && h.read_run(9, &bytes).is_ok());
+        let e = one.read_run(9, &bytes).unwrap_err().to_string();
+        assert!(e.contains("not one of shard 1/2's points"), "{e}");
+        assert_eq!(Library::new(one.clone(), vec![run.clone()]).unwrap_err(), LibraryError::ForeignRun { index: 9 });
+        assert_eq!(Library::new(two, vec![run]).unwrap().completeness().expected, 1);
+        // The whole library's header has no shard field; a shard's has one, and both read back.
+        let text = serde_json::to_string(&h).unwrap();
+        assert!(!text.contains("shard"));
+        let back: LibraryHeader = serde_json::from_str(&serde_json::to_string(&one).unwrap()).unwrap();
+        assert_eq!(back, one);
     }
 
     #[test]

@@ -1,4 +1,4 @@
-//! The lock that keeps two `library build`s out of one folder: `DIR/.lock`, held with the operating system's
+//! The lock that keeps two library builds (or a build and a merge) out of one folder: `DIR/.lock`, held with the operating system's
 //! exclusive advisory lock (std's `File::try_lock`: `flock` on Linux and the BSDs, `LockFileEx` on Windows).
 //!
 //! Why an OS lock rather than a file created with `create_new`: the kernel releases it when the process ends, however
@@ -12,7 +12,7 @@
 //! no longer has a name; it checks, after locking, that the path still names the file it locked, and otherwise
 //! starts again with the new file.
 
-use anyhow::{bail, Context, Result};
+use crate::StoreError;
 use std::fs::{File, OpenOptions, TryLockError};
 use std::io::{Read, Seek, Write};
 use std::path::{Path, PathBuf};
@@ -41,7 +41,7 @@ impl BuildLock {
     }
 
     /// Take the lock of `dir` (which must exist), or fail at once, naming the holder, if another process has it.
-    pub fn acquire(dir: &Path) -> Result<(BuildLock, Acquired)> {
+    pub fn acquire(dir: &Path) -> Result<(BuildLock, Acquired), StoreError> {
         let path = BuildLock::path_in(dir);
         // A handful of retries covers the race described in the module's notes; more would mean a file system
         // that does not behave.
@@ -52,22 +52,16 @@ impl BuildLock {
                 .create(true)
                 .truncate(false)
                 .open(&path)
-                .with_context(|| format!("cannot open the lock file {}", path.display()))?;
+                .map_err(|source| StoreError::Io { action: "open the lock file", path: path.clone(), source })?;
             match file.try_lock() {
                 Ok(()) => {}
                 Err(TryLockError::WouldBlock) => {
                     let mut holder = String::new();
                     let _ = file.read_to_string(&mut holder);
-                    bail!(
-                        "another library build is writing into {} ({}; lock file {}): wait for it to finish, or build \
-                         into another folder",
-                        dir.display(),
-                        describe(&holder),
-                        path.display()
-                    );
+                    return Err(StoreError::Locked { dir: dir.to_path_buf(), holder: describe(&holder), lock: path });
                 }
                 Err(TryLockError::Error(e)) => {
-                    return Err(e).with_context(|| format!("cannot lock {}", path.display()));
+                    return Err(StoreError::Io { action: "lock", path, source: e });
                 }
             }
             if !same_file(&file, &path) {
@@ -81,11 +75,11 @@ impl BuildLock {
                 .and_then(|()| file.rewind())
                 .and_then(|()| file.write_all(content.as_bytes()))
                 .and_then(|()| file.sync_all())
-                .with_context(|| format!("cannot write the lock file {}", path.display()))?;
+                .map_err(|source| StoreError::Io { action: "write the lock file", path: path.clone(), source })?;
             let acquired = if previous.trim().is_empty() { Acquired::Fresh } else { Acquired::TakenOver { previous } };
             return Ok((BuildLock { path, file }, acquired));
         }
-        bail!("cannot lock {}: the lock file keeps being replaced", path.display())
+        Err(StoreError::LockReplaced { lock: path })
     }
 }
 
