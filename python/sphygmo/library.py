@@ -1,8 +1,10 @@
 """Libraries of runs (Section 4.4) and the estimate of a pulse's six parameters from one (Section 4.5.3).
 
-A library is a folder, the same the CLI's ``sphygmo library build`` writes and reads (``library.json``, the header,
-and ``runs/point-IIII.json``, one finished run each, every file written whole), so a library built here can be
-shown, resumed and estimated from by the CLI, and back. A build screens the parameter space in the reduced lumped
+A library is a folder, the same the CLI's ``sphygmo library build`` writes and reads, by the same code
+(``sphygmo_store``): ``library.json`` (the header), ``runs/point-IIII.json`` (one finished run each, every file
+written whole), ``library.parquet`` (the runs as a table: one row per point and site, the six parameters, the
+features and the beat as a list column), and ``.lock`` while a build holds it. A library built here can be shown,
+resumed, merged and estimated from by the CLI, and back. A build screens the parameter space in the reduced lumped
 model, then runs the reduced distributed model at every kept point:
 
 - without ``client``: in this process, ``threads`` runs at a time (the CLI's build);
@@ -10,6 +12,10 @@ model, then runs the reduced distributed model at every kept point:
   the plan and the folder stay in this process; the network and header are scattered to the workers once,
   ``client.map`` runs each pending point on a worker, and each run is written here as it completes
   (``as_completed``), so an interrupted build resumes where it stopped, as the CLI's does.
+
+``shard=(K, N)`` builds only shard K of N (strided: points K−1, K−1+N, ...) into its own folder, e.g. one per task
+of a Slurm array job; :meth:`Library.merge` makes the whole library of the shard folders, identical to an unsharded
+build.
 """
 
 from __future__ import annotations
@@ -48,10 +54,11 @@ class Library:
     """
 
     def __init__(self, path: "str | os.PathLike[str]", header: Dict[str, Any], runs: List[Dict[str, Any]],
-                 warnings: Sequence[str] = ()) -> None:
+                 completeness: Dict[str, int], warnings: Sequence[str] = ()) -> None:
         self.path = os.fspath(path)
         self.header: Dict[str, Any] = header
         self.runs: List[Dict[str, Any]] = runs
+        self._completeness = completeness
         self.warnings: List[str] = list(warnings)
 
     # -- building ------------------------------------------------------------------------------------------------
@@ -73,6 +80,7 @@ class Library:
         cfl: float = 0.9,
         threads: int = 1,
         limit: Optional[int] = None,
+        shard: "Optional[Tuple[int, int] | str]" = None,
         client: Any = None,
     ) -> "Library":
         """Build (or resume) the library in folder ``out``, as ``sphygmo library build --out OUT``.
@@ -83,8 +91,10 @@ class Library:
         lies in ``map_range`` (mmHg) and cardiac output in ``co_range`` (ml/s). Physics: ``friction``
         (``"poiseuille"``/``"zielke"``), ``wall`` (``"elastic"``/``"viscoelastic"``), ``tolerance`` (the steady
         state, a fraction of pulse pressure), ``beats`` (most per run), ``cfl``. ``limit``: run at most that many of
-        the points not yet run (a later build runs the rest). ``threads``: runs at a time in this process (and
-        for the screening). ``client``: a ``dask.distributed.Client`` to run the points on its workers instead.
+        the points not yet run (a later build runs the rest). ``shard=(K, N)``: only shard K of N (1-based) into
+        this folder. ``threads``: runs at a time in this process (and for the screening). ``client``: a
+        ``dask.distributed.Client`` to run the points on its workers instead. The folder is locked while the
+        build runs (a second build into it is refused); ``library.parquet`` is written when it finishes.
 
         Raises :class:`ConfigError` for bad options and :class:`LibraryError` when the folder holds another
         library (the message names the first difference) or cannot be written.
@@ -97,27 +107,38 @@ class Library:
         axis_list = [(str(k), *_pair(f"axes[{k!r}]", v)) for k, v in (axes or {}).items()]
         if limit is not None and (not isinstance(limit, int) or limit < 0):
             raise ConfigError(f"limit must be a whole number >= 0, got {limit!r}")
-        header_json = _native.library_plan(
-            net._native,
-            grid=int(grid),
-            map_range=_pair("map_range", map_range),
-            co_range=_pair("co_range", co_range),
-            axes=axis_list,
-            friction=friction,
-            wall=wall,
-            tolerance=float(tolerance),
-            beats=int(beats),
-            cfl=float(cfl),
-            threads=int(threads),
-        )
-        folder, todo_json, warnings = _native.library_begin(os.fspath(out), header_json)
+        shard_text = _shard(shard)
+        locked, warnings = _native.library_lock(os.fspath(out))
+        try:
+            header_json = _native.library_plan(
+                net._native,
+                grid=int(grid),
+                map_range=_pair("map_range", map_range),
+                co_range=_pair("co_range", co_range),
+                axes=axis_list,
+                friction=friction,
+                wall=wall,
+                tolerance=float(tolerance),
+                beats=int(beats),
+                cfl=float(cfl),
+                threads=int(threads),
+            )
+            folder, todo_json, more = locked.begin(header_json, shard_text)
+        finally:
+            locked.release()
+        warnings = list(warnings) + list(more)
         todo: List[Dict[str, Any]] = json.loads(todo_json)
         if limit is not None:
             todo = todo[:limit]
-        if client is None:
-            folder.build_native(net._native, json.dumps(todo), int(threads))
-        else:
-            _build_on_dask(client, folder, net, header_json, todo)
+        try:
+            if client is None:
+                folder.build_native(net._native, json.dumps(todo), int(threads))
+            else:
+                _build_on_dask(client, folder, net, todo)
+            folder.finish()
+        except BaseException:
+            folder.abandon()
+            raise
         lib = cls.open(out)
         lib.warnings = list(warnings) + lib.warnings
         return lib
@@ -128,8 +149,20 @@ class Library:
     def open(cls, path: "str | os.PathLike[str]") -> "Library":
         """Read a library folder. Run files that are not whole runs of their point are left out, each named in
         :attr:`warnings`; a header that cannot be read raises :class:`LibraryError` naming the file."""
-        header_json, runs_json, warnings = _native.library_open(os.fspath(path))
-        return cls(path, json.loads(header_json), json.loads(runs_json), warnings)
+        header_json, runs_json, completeness, warnings = _native.library_open(os.fspath(path))
+        return cls(path, json.loads(header_json), json.loads(runs_json), json.loads(completeness), warnings)
+
+    @classmethod
+    def merge(cls, out: "str | os.PathLike[str]", shards: Sequence["str | os.PathLike[str] | Library"]) -> "Library":
+        """Merge library folders (the shards of one library) into a new whole library at ``out``, as ``sphygmo
+        library merge``: their headers must agree but for the shard and their points must not overlap; run files
+        are copied byte for byte, and ``library.json`` is the one an unsharded build writes. Points no shard has
+        run are missing (named in :attr:`warnings`); a build into ``out`` with the library's options runs them."""
+        dirs = [s.path if isinstance(s, Library) else os.fspath(s) for s in shards]
+        warnings = _native.library_merge(os.fspath(out), dirs)
+        lib = cls.open(out)
+        lib.warnings = list(warnings) + lib.warnings
+        return lib
 
     @property
     def sites(self) -> List[str]:
@@ -141,9 +174,36 @@ class Library:
         svr_pru}}``."""
         return list(self.header["points"])
 
+    @property
+    def shard(self) -> Optional[Tuple[int, int]]:
+        """(K, N) for a shard's folder, ``None`` for a whole library."""
+        s = self.header.get("shard")
+        return None if s is None else (int(s["index"]), int(s["count"]))
+
     def completeness(self) -> Dict[str, int]:
-        """``expected``, ``usable`` (converged), ``not_converged``, ``failed``, ``rejected`` and ``missing`` runs."""
-        return json.loads(_native.library_completeness_json(self.path))
+        """``expected``, ``usable`` (converged), ``not_converged``, ``failed``, ``rejected`` and ``missing`` runs
+        (of this folder's points: a shard's own)."""
+        return dict(self._completeness)
+
+    @property
+    def table_path(self) -> str:
+        """``library.parquet``: one row per run and site (readable by pandas, polars or pyarrow without sphygmo)."""
+        return os.path.join(self.path, "library.parquet")
+
+    def table_status(self) -> str:
+        """``"current"`` if ``library.parquet`` was made from the folder's header and run files as they are, else
+        ``"absent"``, ``"stale"`` or ``"unreadable: why"``."""
+        return _native.library_table_status(self.path)
+
+    def to_pandas(self) -> Any:
+        """``library.parquet`` as a ``pandas.DataFrame`` (needs pandas and pyarrow): columns ``point``, the six
+        parameters (``hr_bpm``, ``elv_max_dyn_cm5``, ``elv_max_mmhg_ml``, ``edv_ml``, ``omega_percent``,
+        ``cvp_mmhg``, ``svr_pru``), ``converged``, ``site``, the features with their units (``mean_mmhg``, ...,
+        ``time_to_notch_s``), ``features_error``, ``failure``, ``sample_interval_s``, ``pressure_mmhg`` (the beat, a
+        list)."""
+        import pandas as pd
+
+        return pd.read_parquet(self.table_path)
 
     def run(self, index: int) -> Dict[str, Any]:
         """The run of grid point ``index`` (as its ``runs/point-IIII.json`` has it)."""
@@ -174,13 +234,26 @@ class Library:
         return f"Library({self.path!r}: {len(self.runs)} of {len(self.header['points'])} points run, network {self.header['network']!r})"
 
 
-def _build_on_dask(client: Any, folder: Any, net: Any, header_json: str, todo: List[Dict[str, Any]]) -> None:
+def _shard(shard: Any) -> Optional[str]:
+    if shard is None:
+        return None
+    if isinstance(shard, str):
+        return shard
+    try:
+        k, n = shard
+        return f"{int(k)}/{int(n)}"
+    except (TypeError, ValueError):
+        raise ConfigError(f"shard must be (K, N) or \"K/N\", got {shard!r}") from None
+
+
+def _build_on_dask(client: Any, folder: Any, net: Any, todo: List[Dict[str, Any]]) -> None:
     """Map the pending points over the client's workers; write each run here as it completes."""
     from dask.distributed import as_completed
 
     if not todo:
         return
     network_json = net._native.to_json()
+    header_json = folder.header_json()
     net_future, header_future = client.scatter([network_json, header_json], broadcast=True)
     futures = client.map(
         _run_point,

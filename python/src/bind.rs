@@ -68,7 +68,7 @@ pub fn because(kind: Kind, context: &str) -> impl Fn(&dyn std::fmt::Display) -> 
 
 macro_rules! map_err {
     ($kind:expr, $ctx:expr) => {
-        |e| because($kind, $ctx)(&e)
+        |e| $crate::bind::because($kind, $ctx)(&e)
     };
 }
 pub(crate) use map_err;

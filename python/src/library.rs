@@ -2,32 +2,33 @@
 //! library folder (begin, write each run as it comes, finish), one run at one point (what a Dask worker calls), the
 //! native multi-threaded build, opening a library, and the estimate from a measured pulse.
 //!
-//! The folder is the CLI's (`library.json`, `runs/point-IIII.json`, every file written whole under a temporary name
-//! and renamed), so a library built from Python is read, shown, resumed and estimated from by `sphygmo`, and back.
-//! Everything here is Rust values in and out (JSON text for headers, points and runs); `lib.rs`-style wrappers at
-//! the bottom release the GIL around every run.
+//! The folder is `sphygmo_store`'s, the same code the CLI's `library build/merge/show` run (the lock, atomic
+//! writes, resume, shards, merge, `library.parquet`), so a library built from Python is read, shown, resumed,
+//! merged and estimated from by `sphygmo`, and back. Everything above the Python section is Rust values in and out
+//! (JSON text for headers, points and runs); the wrappers at the bottom release the GIL around every run.
 
-use crate::bind::{fail, map_err, because, Fail, Kind};
+use crate::bind::{fail, map_err, Fail, Kind};
 use crate::PyNetwork;
 use numpy::PyReadonlyArray1;
 use pyo3::prelude::*;
 use serde_json::json;
 use sphygmo::analysis::beats::detect_beats;
-use sphygmo::analysis::features::{features_of_beats, FeatureOptions};
+use sphygmo::analysis::features::features_of_beats;
 use sphygmo::analysis::record::{assess_beats, check_pressure_mmhg, coarse_sampling, small_pulse_pressure, BeatWarning};
 use sphygmo::estimate::inversion::{
     assess, feature_values, invert, library_completeness, Feature, InversionOptions, Scaling, Surrogates,
     THESIS_FEATURES,
 };
-use sphygmo::estimate::library::{run_point, Library, LibraryHeader, LibraryPhysics, LibraryPoint, LibraryRun};
+use sphygmo::estimate::library::{plan, Library, LibraryHeader, LibraryPhysics, LibraryPoint, LibraryRun, Shard};
 use sphygmo::estimate::shepard::ShepardOptions;
-use sphygmo::estimate::{screen, Axis, EstimationPoint, ParameterSpace, ScreeningCriteria};
+use sphygmo::estimate::{Axis, EstimationPoint, ParameterSpace, ScreeningCriteria};
 use sphygmo::network::Network;
-use sphygmo::solver::{LumpedOptions, Parameters, SolverOptions};
+use sphygmo::solver::SolverOptions;
+use sphygmo_store::{LibraryDir, LockedDir, StoreError, TableStatus};
 use sphygmo::units::{cgs_to_mmhg_per_ml, mmhg_per_ml_to_cgs};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 
 // ---------------------------------------------------------------------------------------------------------------
 // Plan
@@ -63,9 +64,9 @@ fn pair(what: &str, (a, b): (f64, f64)) -> Result<(f64, f64), Fail> {
     Ok((a, b))
 }
 
-/// Screen the space in the reduced lumped model and make the header, as `sphygmo library build` does before it runs
-/// anything.
-pub fn plan(net: &Network, r: &PlanRequest) -> Result<LibraryHeader, Fail> {
+/// Screen the space in the reduced lumped model and make the header ([`plan`], as `sphygmo library build` does
+/// before it runs anything), on `threads` threads.
+pub fn plan_header(net: &Network, r: &PlanRequest) -> Result<LibraryHeader, Fail> {
     if r.threads == 0 || r.threads > 256 {
         return Err(fail(Kind::Config, format!("threads must lie in 1..=256, got {}", r.threads)));
     }
@@ -95,7 +96,6 @@ pub fn plan(net: &Network, r: &PlanRequest) -> Result<LibraryHeader, Fail> {
     let grid = space.grid(r.grid).map_err(map_err!(Kind::Config, "grid"))?;
     let criteria = ScreeningCriteria::new(pair("map_range", r.map_range)?, pair("co_range", r.co_range)?)
         .map_err(map_err!(Kind::Config, ""))?;
-    let base = Parameters::nominal(net);
     let mut options =
         SolverOptions { cfl: r.cfl, steady_tolerance: r.tolerance, max_beats: r.beats, ..Default::default() };
     options.apply_description(net);
@@ -110,153 +110,40 @@ pub fn plan(net: &Network, r: &PlanRequest) -> Result<LibraryHeader, Fail> {
         .num_threads(r.threads)
         .build()
         .map_err(map_err!(Kind::Library, "cannot start the screening's threads"))?;
-    let screening = pool
-        .install(|| screen(net, &base, &grid, criteria, &LumpedOptions::default(), &|| {}))
-        .map_err(map_err!(Kind::Library, "the screening cannot run"))?;
-    let points: Vec<LibraryPoint> =
-        screening.kept().iter().map(|k| LibraryPoint { index: k.index, point: k.point }).collect();
-    Ok(LibraryHeader::new(net, physics, &space, r.grid, criteria, &FeatureOptions::default(), points))
+    pool.install(|| plan(net, physics, &grid, criteria)).map_err(map_err!(Kind::Library, "the screening cannot run"))
 }
 
 // ---------------------------------------------------------------------------------------------------------------
-// The folder
+// The folder (sphygmo_store)
 
-fn run_path(dir: &Path, index: usize) -> PathBuf {
-    dir.join("runs").join(format!("point-{index:04}.json"))
-}
-
-/// Write a file whole: a temporary name beside it (`.NAME.partial-PID-N`, which the CLI's build cleans up), then
-/// a rename.
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Fail> {
-    static COUNTER: AtomicUsize = AtomicUsize::new(0);
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(
-        ".{name}.partial-{}-{}",
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-    let shown = path.display().to_string();
-    std::fs::write(&tmp, bytes).map_err(map_err!(Kind::Library, &format!("cannot write {shown}")))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        because(Kind::Library, &format!("cannot write {shown}"))(&e)
-    })
-}
-
-/// Read a library folder: the header and every run file; a run file that is not a whole run of its point is set
-/// aside in `rejected`, not an error.
-pub fn read(dir: &Path) -> Result<Library, Fail> {
-    let path = dir.join("library.json");
-    let shown = path.display().to_string();
-    let bytes = match std::fs::read(&path) {
-        Ok(b) => b,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            return Err(fail(Kind::Library, format!("cannot read {shown} (is {} a library?)", dir.display())))
-        }
-        Err(e) => return Err(because(Kind::Library, &format!("cannot read {shown}"))(&e)),
-    };
-    let header: LibraryHeader = serde_json::from_slice(&bytes)
-        .map_err(map_err!(Kind::Library, &format!("{shown} is not a library header (corrupt or cut short)")))?;
-    header.check_format().map_err(map_err!(Kind::Library, &shown))?;
-    let mut files = Vec::new();
-    for p in &header.points {
-        let path = run_path(dir, p.index);
-        match std::fs::read(&path) {
-            Ok(bytes) => files.push((p.index, bytes)),
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-            Err(e) => return Err(because(Kind::Library, &format!("cannot read {}", path.display()))(&e)),
-        }
+/// A store error with its causes, as the CLI prints them: "a: b: c".
+fn store_fail(e: StoreError) -> Fail {
+    let mut message = e.to_string();
+    let mut source = std::error::Error::source(&e);
+    while let Some(s) = source {
+        message.push_str(": ");
+        message.push_str(&s.to_string());
+        source = s.source();
     }
-    Library::from_run_files(header, files).map_err(map_err!(Kind::Library, &format!("library {}", dir.display())))
+    fail(Kind::Library, message)
 }
 
-fn rejected_warnings(dir: &Path, library: &Library) -> Vec<String> {
-    library
-        .rejected
-        .iter()
-        .map(|r| format!("{} {}: set aside, to be run again", run_path(dir, r.index).display(), r.problem))
-        .collect()
-}
-
-/// An open library folder being built.
-pub struct Folder {
-    pub dir: PathBuf,
-    pub header: LibraryHeader,
-    pub identity: String,
-}
-
-/// Open (or create) the folder for a build with `header`: an existing header must be the same library (else the
-/// first difference is the error); returns the points still to run and warnings about run files set aside.
-pub fn begin(dir: &Path, header: LibraryHeader) -> Result<(Folder, Vec<LibraryPoint>, Vec<String>), Fail> {
-    let header_path = dir.join("library.json");
-    if dir.exists() && !dir.is_dir() {
-        return Err(fail(Kind::Library, format!("{} is a file, not a folder", dir.display())));
-    }
-    if dir.is_dir() && !header_path.exists() {
-        let foreign: Vec<String> = std::fs::read_dir(dir)
-            .map_err(map_err!(Kind::Library, &format!("cannot read {}", dir.display())))?
-            .flatten()
-            .map(|e| e.file_name().to_string_lossy().into_owned())
-            .filter(|n| !matches!(n.as_str(), "runs" | ".lock" | "manifest.json") && !n.starts_with(".sphygmo"))
-            .collect();
-        if !foreign.is_empty() {
-            return Err(fail(
-                Kind::Library,
-                format!(
-                    "{} holds other files ({}) and no library.json: a library needs a folder of its own",
-                    dir.display(),
-                    foreign.iter().take(5).cloned().collect::<Vec<_>>().join(", ")
-                ),
-            ));
-        }
-    }
-    std::fs::create_dir_all(dir.join("runs"))
-        .map_err(map_err!(Kind::Library, &format!("cannot create {}", dir.display())))?;
-    if header_path.exists() {
-        let existing = read(dir)?;
-        existing.header.compatible(&header).map_err(map_err!(
-            Kind::Library,
-            &format!("cannot resume {}: use another folder, or the same options", dir.display())
-        ))?;
-    } else {
-        let text = serde_json::to_string_pretty(&header).expect("a header serializes") + "\n";
-        write_atomic(&header_path, text.as_bytes())?;
-    }
-    let existing = read(dir)?;
-    let warnings = rejected_warnings(dir, &existing);
-    let done: Vec<usize> = existing.runs.iter().map(|r| r.index).collect();
-    let todo: Vec<LibraryPoint> = header.points.iter().filter(|p| !done.contains(&p.index)).copied().collect();
-    let identity = header.identity();
-    Ok((Folder { dir: dir.to_path_buf(), header, identity }, todo, warnings))
-}
-
-impl Folder {
-    /// Write one finished run (checked to be a run of one of this library's points).
-    pub fn write_run(&self, mut run: LibraryRun) -> Result<(), Fail> {
-        run.library = Some(self.identity.clone());
-        let text = serde_json::to_string(&run).expect("a run serializes") + "\n";
-        self.header.read_run(run.index, text.as_bytes()).map_err(|p| {
-            fail(Kind::Library, format!("the run of grid point {} does not belong in this library: it {p}", run.index))
-        })?;
-        write_atomic(&run_path(&self.dir, run.index), text.as_bytes())
-    }
+pub fn shard(text: Option<&str>) -> Result<Option<Shard>, Fail> {
+    text.map(|t| t.parse::<Shard>().map_err(map_err!(Kind::Config, ""))).transpose()
 }
 
 /// Run one point of a library (the reduced distributed model), as every build does. `network` must be the
-/// header's (by content).
+/// header's (by content), the point one of the header's.
 pub fn run_one(network: &Network, header: &LibraryHeader, point: LibraryPoint) -> Result<LibraryRun, Fail> {
     header.check_network(network).map_err(map_err!(Kind::Library, ""))?;
     if !header.points.iter().any(|p| *p == point) {
         return Err(fail(Kind::Library, format!("grid point {} is not one of the library's points", point.index)));
     }
-    let base = Parameters::nominal(network);
-    let mut run = run_point(network, &base, &header.physics, &header.features.options(), point);
-    run.library = Some(header.identity());
-    Ok(run)
+    Ok(header.run(network, point))
 }
 
 /// The native build: `threads` runs at a time, each written as it finishes.
-pub fn build_native(network: &Network, folder: &Folder, todo: &[LibraryPoint], threads: usize) -> Result<usize, Fail> {
+pub fn build_native(network: &Network, dir: &LibraryDir, todo: &[LibraryPoint], threads: usize) -> Result<usize, Fail> {
     if threads == 0 || threads > 256 {
         return Err(fail(Kind::Config, format!("threads must lie in 1..=256, got {threads}")));
     }
@@ -271,7 +158,8 @@ pub fn build_native(network: &Network, folder: &Folder, todo: &[LibraryPoint], t
                 }
                 let i = next.fetch_add(1, Ordering::SeqCst);
                 let Some(&p) = todo.get(i) else { break };
-                let written = run_one(network, &folder.header, p).and_then(|run| folder.write_run(run));
+                let written =
+                    run_one(network, dir.header(), p).and_then(|run| dir.write_run(&run).map_err(store_fail));
                 if let Err(e) = written {
                     *error.lock().expect("not poisoned") = Some(e);
                     break;
@@ -444,6 +332,13 @@ fn header_from(text: &str) -> Result<LibraryHeader, Fail> {
     Ok(h)
 }
 
+fn taken<T>(slot: &Mutex<Option<T>>, what: &str) -> Result<T, Fail> {
+    slot.lock()
+        .expect("not poisoned")
+        .take()
+        .ok_or_else(|| fail(Kind::Library, format!("this {what} is finished (or in use): open the folder again")))
+}
+
 /// Screen the space and make the header of a library (JSON), without running anything.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
@@ -465,44 +360,91 @@ fn library_plan(
 ) -> PyResult<String> {
     let r = PlanRequest { grid, map_range, co_range, axes, friction, wall, tolerance, beats, cfl, threads };
     let net = network.inner.clone();
-    let header = py.detach(move || plan(&net, &r))?;
-    Ok(serde_json::to_string_pretty(&header).expect("a header serializes"))
+    let header = py.detach(move || plan_header(&net, &r))?;
+    Ok(serde_json::to_string(&header).expect("a header serializes"))
 }
 
-/// A library folder open for a build.
+/// A library folder locked for a build, its header not yet written or checked.
+#[pyclass(name = "LockedFolder", module = "sphygmo._native", frozen)]
+struct PyLocked {
+    locked: Mutex<Option<LockedDir>>,
+}
+
+#[pymethods]
+impl PyLocked {
+    /// Write the header (or check it against the folder's: a resume) for shard `K/N` or the whole library:
+    /// (the open folder, the points still to run as JSON, warnings).
+    #[pyo3(signature = (header_json, shard=None))]
+    fn begin(&self, header_json: &str, shard: Option<String>) -> PyResult<(PyFolder, String, Vec<String>)> {
+        let header = header_from(header_json)?;
+        let shard = crate::library::shard(shard.as_deref())?;
+        let locked = taken(&self.locked, "lock")?;
+        let (dir, todo, warnings) = locked.begin(&header, shard).map_err(store_fail)?;
+        let todo = serde_json::to_string(&todo).expect("points serialize");
+        Ok((PyFolder { dir: Mutex::new(Some(dir)) }, todo, warnings))
+    }
+
+    /// Release the lock without building.
+    fn release(&self) {
+        self.locked.lock().expect("not poisoned").take();
+    }
+}
+
+/// A library folder open for a build (holding its lock until `finish`).
 #[pyclass(name = "LibraryFolder", module = "sphygmo._native", frozen)]
 struct PyFolder {
-    folder: Arc<Folder>,
+    dir: Mutex<Option<LibraryDir>>,
 }
 
 #[pymethods]
 impl PyFolder {
-    /// Write one run (JSON, as `run_point` returns it) into the folder.
+    /// The folder's header (JSON, with its shard if any): what workers run points of.
+    fn header_json(&self) -> PyResult<String> {
+        let guard = self.dir.lock().expect("not poisoned");
+        let dir = guard.as_ref().ok_or_else(|| fail(Kind::Library, "this build is finished"))?;
+        Ok(serde_json::to_string(dir.header()).expect("a header serializes"))
+    }
+
+    /// Write one run (JSON, as `library_run_point` returns it) into the folder.
     fn write_run(&self, run_json: &str) -> PyResult<()> {
         let run: LibraryRun = serde_json::from_str(run_json).map_err(map_err!(Kind::Library, "not a library run"))?;
-        Ok(self.folder.write_run(run)?)
+        let guard = self.dir.lock().expect("not poisoned");
+        let dir = guard.as_ref().ok_or_else(|| fail(Kind::Library, "this build is finished"))?;
+        Ok(dir.write_run(&run).map_err(store_fail)?)
     }
 
     /// Run `points` (JSON list) here, `threads` at a time, writing each as it finishes; returns how many ran.
     fn build_native(&self, py: Python<'_>, network: &PyNetwork, points_json: &str, threads: usize) -> PyResult<usize> {
         let todo: Vec<LibraryPoint> =
             serde_json::from_str(points_json).map_err(map_err!(Kind::Library, "not a list of library points"))?;
-        let (net, folder) = (network.inner.clone(), self.folder.clone());
-        Ok(py.detach(move || build_native(&net, &folder, &todo, threads))?)
+        let net = network.inner.clone();
+        let dir = taken(&self.dir, "build")?;
+        let (dir, ran) = py.detach(move || {
+            let ran = build_native(&net, &dir, &todo, threads);
+            (dir, ran)
+        });
+        *self.dir.lock().expect("not poisoned") = Some(dir);
+        Ok(ran?)
     }
 
-    #[getter]
-    fn path(&self) -> PathBuf {
-        self.folder.dir.clone()
+    /// Release the lock without finishing (a build that stopped: its finished runs are kept).
+    fn abandon(&self) {
+        self.dir.lock().expect("not poisoned").take();
+    }
+
+    /// Read the folder back, write `library.parquet`, release the lock.
+    fn finish(&self, py: Python<'_>) -> PyResult<()> {
+        let dir = taken(&self.dir, "build")?;
+        py.detach(move || dir.finish().map(|_| ()).map_err(store_fail))?;
+        Ok(())
     }
 }
 
-/// Open (or create) a library folder for a build: (folder, points still to run as JSON, warnings).
+/// Lock a library folder for a build (created if missing): (the lock, warnings).
 #[pyfunction]
-fn library_begin(dir: PathBuf, header_json: &str) -> PyResult<(PyFolder, String, Vec<String>)> {
-    let header = header_from(header_json)?;
-    let (folder, todo, warnings) = begin(&dir, header)?;
-    Ok((PyFolder { folder: Arc::new(folder) }, serde_json::to_string(&todo).expect("points serialize"), warnings))
+fn library_lock(dir: PathBuf) -> PyResult<(PyLocked, Vec<String>)> {
+    let (locked, warnings) = LibraryDir::lock(&dir).map_err(store_fail)?;
+    Ok((PyLocked { locked: Mutex::new(Some(locked)) }, warnings))
 }
 
 /// Run one point of a library: (network JSON, header JSON, point JSON) → run JSON. What a Dask worker calls.
@@ -515,26 +457,35 @@ fn library_run_point(py: Python<'_>, network_json: &str, header_json: &str, poin
     Ok(serde_json::to_string(&run).expect("a run serializes"))
 }
 
-/// Read a library folder: (header JSON, runs JSON, warnings about run files set aside).
+/// Read a library folder: (header JSON, runs JSON, completeness JSON, warnings).
 #[pyfunction]
-fn library_open(dir: PathBuf) -> PyResult<(String, String, Vec<String>)> {
-    let library = read(&dir)?;
-    let warnings = rejected_warnings(&dir, &library)
-        .into_iter()
-        .map(|w| w.replace("set aside, to be run again", "left out (a build with the library's options runs it again)"))
-        .collect();
+fn library_open(dir: PathBuf) -> PyResult<(String, String, String, Vec<String>)> {
+    let (library, warnings) = sphygmo_store::open(&dir).map_err(store_fail)?;
     Ok((
         serde_json::to_string(&library.header).expect("a header serializes"),
         serde_json::to_string(&library.runs).expect("runs serialize"),
+        serde_json::to_string(&library.completeness()).expect("serializes"),
         warnings,
     ))
 }
 
-/// How complete a library folder is (JSON of `Completeness`).
+/// Merge library folders (shards) into a new whole library at `out`: warnings.
 #[pyfunction]
-fn library_completeness_json(dir: PathBuf) -> PyResult<String> {
-    let library = read(&dir)?;
-    Ok(serde_json::to_string(&library.completeness()).expect("serializes"))
+fn library_merge(py: Python<'_>, out: PathBuf, shards: Vec<PathBuf>) -> PyResult<Vec<String>> {
+    let warnings = py.detach(move || sphygmo_store::merge_with_warnings(&out, &shards).map_err(store_fail))?.1;
+    Ok(warnings)
+}
+
+/// Whether `library.parquet` is current: "absent", "current", "stale" or "unreadable: why".
+#[pyfunction]
+fn library_table_status(dir: PathBuf) -> PyResult<String> {
+    Ok(match sphygmo_store::table_status(&dir).map_err(store_fail)? {
+        TableStatus::Absent => "absent".into(),
+        TableStatus::Current => "current".into(),
+        TableStatus::Stale => "stale".into(),
+        TableStatus::Unreadable(why) => format!("unreadable: {why}"),
+        other => format!("{other:?}"),
+    })
 }
 
 /// Estimate the six parameters of a pulse from a library folder (JSON as `sphygmo estimate --json`).
@@ -561,17 +512,22 @@ fn estimate_from(
     }
     let r = EstimateRequest { site, fixed, features, starts, wave_speed_cm_s, height_cm };
     let net = network.inner.clone();
-    let out = py.detach(move || read(&dir).and_then(|library| estimate(&library, &net, &p, dt, &r)))?;
+    let out = py.detach(move || {
+        let (library, _) = sphygmo_store::open(&dir).map_err(store_fail)?;
+        estimate(&library, &net, &p, dt, &r)
+    })?;
     Ok(out)
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyLocked>()?;
     m.add_class::<PyFolder>()?;
     m.add_function(wrap_pyfunction!(library_plan, m)?)?;
-    m.add_function(wrap_pyfunction!(library_begin, m)?)?;
+    m.add_function(wrap_pyfunction!(library_lock, m)?)?;
     m.add_function(wrap_pyfunction!(library_run_point, m)?)?;
     m.add_function(wrap_pyfunction!(library_open, m)?)?;
-    m.add_function(wrap_pyfunction!(library_completeness_json, m)?)?;
+    m.add_function(wrap_pyfunction!(library_merge, m)?)?;
+    m.add_function(wrap_pyfunction!(library_table_status, m)?)?;
     m.add_function(wrap_pyfunction!(estimate_from, m)?)?;
     Ok(())
 }
