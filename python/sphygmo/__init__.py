@@ -19,7 +19,7 @@ The package is a thin binding of the Rust library (``sphygmo._native``); every e
 from __future__ import annotations
 
 import json
-from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 

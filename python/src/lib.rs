@@ -6,8 +6,9 @@
 //! crate panic before calling it, and releases the GIL around every simulation and library run. Units are those of
 //! the crate's edges: clinical (mmHg, ml, ml/s, L/min, bpm, PRU), time in s, lengths in cm.
 //!
-//! Every call into `sphygmo` goes through the few functions of [`bind`], so that a change of the crate's API is a
-//! small edit there.
+//! Every call into the `sphygmo` and `sphygmo-store` crates goes through the plain-Rust functions of [`bind`]
+//! (networks, runs, analysis) and [`library`] (plan, folder, runs, estimate), so that a change of the crates' API is
+//! a small edit there.
 
 mod bind;
 mod library;
