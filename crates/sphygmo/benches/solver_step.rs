@@ -4,13 +4,13 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use sphygmo::kernels::creep::CreepParameters;
 use sphygmo::network::standard_case;
-use sphygmo::solver::{Friction, Model, Parameters, Simulation, SolverOptions, Wall};
+use sphygmo::solver::{Friction, Model, Parameters, Solver, SolverOptions, Wall};
 use std::hint::black_box;
 
-fn simulation(friction: Friction, wall: Wall) -> Simulation {
+fn simulation(friction: Friction, wall: Wall) -> Solver {
     let net = standard_case();
     let params = Parameters::nominal(&net);
-    let mut sim = Simulation::new(Model::new(&net, &params, SolverOptions { friction, wall, ..Default::default() }));
+    let mut sim = Solver::new(Model::new(&net, &params, SolverOptions { friction, wall, ..Default::default() }));
     // Into systole of the second beat, where every mechanism is active.
     while sim.state().t < 0.95 {
         sim.step().expect("the standard case runs");

@@ -8,7 +8,11 @@
 //!   embedded 28-segment standard case;
 //! - [`kernels`]: the memory kernels of friction (Zielke) and wall viscoelasticity (creep) as sums of exponentials
 //!   with recursive updates, and their direct-sum references;
-//! - [`solver`]: the one-dimensional arterial model with its heart, terminals and lumped loop, stepped in time;
+//! - [`solver`]: the one-dimensional arterial model with its heart and terminals, coupled to the lumped loop,
+//!   stepped in time;
+//! - [`lumped`]: the zero-dimensional models: the venous and pulmonary loop, the whole circulation in 0-D (the
+//!   screening model), the baroreflex;
+//! - [`steady_state`]: the periodic-steady-state driver both the 1-D and the 0-D models run their beats with;
 //! - [`analysis`]: what a physiologist reads off waveforms and runs: beats, pulse features, input impedance, wave
 //!   separation, pulse wave velocity, the hemodynamic summary of a run;
 //! - [`estimate`]: the estimation scheme of Chapter 4: the physiological parameter space and its screening;
@@ -59,9 +63,11 @@ pub mod analytic;
 pub mod estimate;
 pub mod import;
 pub mod kernels;
+pub mod lumped;
 pub mod network;
 pub mod simulation;
 pub mod solver;
+pub mod steady_state;
 pub mod units;
 pub mod verify;
 

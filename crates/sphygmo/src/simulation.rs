@@ -23,10 +23,11 @@
 //! its range, in clinical units).
 
 use crate::analysis::hemodynamics::{summarize, Hemodynamics, SiteSummary};
+use crate::lumped::baroreflex::BaroreflexParams;
+use crate::lumped::Circulation;
 use crate::network::{column_prefix, Network, RESERVED_COLUMN_PREFIXES};
-use crate::solver::baroreflex::BaroreflexParams;
 use crate::solver::{
-    BeatObserver, Circulation, Friction, MemoryKind, Model, ParameterError, Parameters, Probe, Recording, RunResult,
+    BeatObserver, Friction, MemoryKind, Model, ParameterError, Parameters, Probe, Recording, RunResult,
     SolverError, SolverOptions, Wall, PARAMETERS,
 };
 use std::time::Instant;
@@ -98,7 +99,7 @@ pub struct SimulationBuilder<'n> {
 
 /// A checked simulation, ready to run.
 pub struct Simulation {
-    solver: crate::solver::Simulation,
+    solver: crate::solver::Solver,
     probes: Vec<Probe>,
     parameters: Parameters,
     ventricle: bool,
@@ -415,7 +416,7 @@ impl<'n> SimulationBuilder<'n> {
             options.baroreflex = Some((BaroreflexParams::davis(set_point), sensor));
         }
         let model = Model::new(network, &parameters, options);
-        Ok(Simulation { solver: crate::solver::Simulation::new(model), probes, parameters, ventricle })
+        Ok(Simulation { solver: crate::solver::Solver::new(model), probes, parameters, ventricle })
     }
 }
 

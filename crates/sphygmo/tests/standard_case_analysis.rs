@@ -6,13 +6,13 @@ use sphygmo::analysis::hemodynamics::summarize;
 use sphygmo::analysis::impedance::input_impedance;
 use sphygmo::analysis::separation::{separate, SeparationOptions};
 use sphygmo::network::standard_case;
-use sphygmo::solver::{Model, Parameters, Probe, Simulation, SolverOptions};
+use sphygmo::solver::{Model, Parameters, Probe, Solver, SolverOptions};
 
 #[test]
 fn input_impedance_and_wave_separation_at_the_aortic_root() {
     let net = standard_case();
     let params = Parameters::nominal(&net);
-    let mut sim = Simulation::new(Model::new(&net, &params, SolverOptions::default()));
+    let mut sim = Solver::new(Model::new(&net, &params, SolverOptions::default()));
     let (s, pos) = net.site_location("aortic root").unwrap();
     let probe = Probe { name: "aortic root".into(), segment: s, position: pos };
     let r = sim.run(&[probe], &mut ()).unwrap();

@@ -34,7 +34,8 @@ use super::space::{model_parameters, Axis, EstimationPoint, ParameterSpace, Scre
 use crate::analysis::features::{periodic_features, FeatureOptions, Features};
 use crate::kernels::creep::CreepParameters;
 use crate::network::Network;
-use crate::solver::{Circulation, Friction, MemoryKind, Model, Parameters, Probe, Simulation, SolverOptions, Wall};
+use crate::lumped::Circulation;
+use crate::solver::{Friction, MemoryKind, Model, Parameters, Probe, Solver, SolverOptions, Wall};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -543,7 +544,7 @@ pub fn run_point(
         Err(e) => RunOutcome::Failed { reason: e.to_string() },
         Ok((params, edv_ml)) => {
             let model = Model::new(network, &params, physics.solver_options(edv_ml));
-            let mut sim = Simulation::new(model);
+            let mut sim = Solver::new(model);
             let probes = site_probes(network);
             match sim.run(&probes, &mut ()) {
                 Err(e) => RunOutcome::Failed { reason: e.to_string() },

@@ -10,7 +10,7 @@
 //! venous pressure `pv` of the reduced circulation) set the parameters of those names; SVR sets
 //! `svr_scale` = SVR / the network's peripheral resistance (so it scales every terminal resistance and the leakage
 //! together, Table 4.6's "Φ and R_s, where ΦR_s/L = constant"); EDV is the reduced circulation's filling
-//! ([`crate::solver::Circulation::Reduced`]). Every other parameter keeps its value in the base parameters.
+//! ([`crate::lumped::Circulation::Reduced`]). Every other parameter keeps its value in the base parameters.
 //!
 //! **The grid**: n points per axis, endpoints included (the thesis's dimensionless 0, 1/3, 2/3, 1 for n = 4),
 //! n⁶ points ordered with HR slowest and SVR fastest: index = ((((i_HR·n + i_E)·n + i_EDV)·n + i_Ω)·n + i_CVP)·n +
@@ -23,7 +23,8 @@
 //! outcome does not depend on the number of threads.
 
 use crate::network::Network;
-use crate::solver::{LumpedError, LumpedModel, LumpedOptions, ParameterError, Parameters};
+use crate::lumped::{LumpedError, LumpedModel, LumpedOptions};
+use crate::solver::{ParameterError, Parameters};
 use crate::units::{cgs_to_mmhg_per_ml, cgs_to_pru};
 use rayon::prelude::*;
 use std::fmt;

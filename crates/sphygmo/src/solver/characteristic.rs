@@ -12,9 +12,8 @@
 //!
 //! u' = u* − σ·g·(P' − P*),   with σ = +1 at a distal end, −1 at a proximal end, g = 1/(ρc̄).
 
+use super::fields::{NodeFields, StepInputs};
 use super::interior::friction;
-use super::memory::StepMemory;
-use super::model::Model;
 
 /// Which end of a segment.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -48,19 +47,11 @@ impl Characteristic {
     }
 }
 
-/// The outgoing characteristic at `end` of segment `s`, from the time-n state (the wall's creep and the friction
-/// memory at time n in `mem`).
-pub fn outgoing(
-    model: &Model,
-    s: usize,
-    end: End,
-    dt: f64,
-    pv: f64,
-    u: &[f64],
-    a: &[f64],
-    p: &[f64],
-    mem: &StepMemory,
-) -> Characteristic {
+/// The outgoing characteristic at `end` of segment `s` over the step `step`, from the time-n fields `old` (the
+/// wall's creep and the friction memory at time n in `step.memory`).
+pub fn outgoing(step: &StepInputs, s: usize, end: End, old: &NodeFields) -> Characteristic {
+    let StepInputs { model, phi, pv, dt, memory: mem } = *step;
+    let NodeFields { u, a, p } = *old;
     let seg = &model.segments[s];
     let (i, nb, sigma) = match end {
         End::Distal => (seg.offset + seg.nodes - 1, seg.offset + seg.nodes - 2, 1.0),
@@ -80,7 +71,7 @@ pub fn outgoing(
     let lerp = |x: &[f64]| x[i] + theta * (x[nb] - x[i]);
     let (uf, af, pf) = (lerp(u), lerp(a), lerp(p));
     let cf = li.wave_speed(p[i]) + theta * (lnb.wave_speed(p[nb]) - li.wave_speed(p[i]));
-    let phif = model.phi[i] + theta * (model.phi[nb] - model.phi[i]);
+    let phif = phi[i] + theta * (phi[nb] - phi[i]);
     // ∂A/∂x at constant pressure, from the two nodes' tube laws, oriented along +x.
     let da_dx = (li.area(pf) - lnb.area(pf)) / seg.dx * sigma;
     let conv = mem.friction_now[i] + theta * (mem.friction_now[nb] - mem.friction_now[i]);
@@ -107,14 +98,16 @@ pub struct HalfCell {
 }
 
 impl HalfCell {
-    pub fn new(model: &Model, s: usize, end: End, interface_flux: f64, pv: f64, a: &[f64], p: &[f64]) -> HalfCell {
-        let seg = &model.segments[s];
+    /// The half cell at `end` of segment `s` at the start of the step `step`, from the time-n fields `old`.
+    pub fn new(step: &StepInputs, s: usize, end: End, interface_flux: f64, old: &NodeFields) -> HalfCell {
+        let seg = &step.model.segments[s];
         let i = match end {
             End::Proximal => seg.offset,
             End::Distal => seg.offset + seg.nodes - 1,
         };
         let half_dx = 0.5 * seg.dx;
-        HalfCell { end, interface_flux, half_dx, a_old: a[i], leakage: half_dx * model.phi[i] * (p[i] - pv) }
+        let (a, p) = (old.a, old.p);
+        HalfCell { end, interface_flux, half_dx, a_old: a[i], leakage: half_dx * step.phi[i] * (p[i] - step.pv) }
     }
 
     /// Flux through the end face (cm³/s, in the segment's +x direction) when the end node's area becomes `a_new`:

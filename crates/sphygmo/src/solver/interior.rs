@@ -1,13 +1,14 @@
 //! Interior nodes: the MacCormack predictor–corrector (2.2.11)–(2.2.12) on [u, A] with flux [u²/2 + P/ρ, uA] and
 //! source [F, Ψ] (2.2.4)–(2.2.7), friction F = (kπμu + 4πμI)/(ρA) (2.2.25, k = 8 or 2(γ+2) for an assumed
-//! profile, I the Zielke convolution, zero for steady friction) and transmural leakage Ψ = Φ(P − Pv) (2.2.3). Forward differences in the predictor,
-//! backward in the corrector, as the thesis writes it. Predicted and corrected areas are at the new time level, so
-//! both are turned into pressures with the wall's creep of the step (A = gain·Aᵉ + history).
+//! profile, I the Zielke convolution, zero for steady friction) and transmural leakage Ψ = Φ(P − Pv) (2.2.3).
+//! Forward differences in the predictor, backward in the corrector, as the thesis writes it. Predicted and corrected
+//! areas are at the new time level, so both are turned into pressures with the wall's creep of the step
+//! (A = gain·Aᵉ + history).
 //!
-//! One call updates the interior nodes 1..n−2 of one segment into the `new` arrays; the end nodes belong to the
-//! boundary conditions. No allocation: the predictor lives in caller-provided scratch.
+//! One call updates the interior nodes 1..n−2 of one segment into the new fields ([`NodeFieldsMut`]); the end nodes
+//! belong to the boundary conditions. No allocation: the predictor lives in caller-provided scratch.
 
-use super::memory::StepMemory;
+use super::fields::{NodeFields, NodeFieldsMut, StepInputs};
 use super::model::Model;
 
 /// Scratch for one segment's predictor, sized for the longest segment.
@@ -43,29 +44,24 @@ pub struct InteriorExchange {
     pub distal_flux: f64,
 }
 
-/// Advance the interior of segment `s` by `dt`.
-#[allow(clippy::too_many_arguments)]
+/// Advance the interior of segment `s` over the step `step`, from the time-n fields `old` into `new` (nodes
+/// 1..n−2 of the segment only).
 pub fn advance_segment(
-    model: &Model,
+    step: &StepInputs,
     s: usize,
-    dt: f64,
-    pv: f64,
-    u: &[f64],
-    a: &[f64],
-    p: &[f64],
-    u_new: &mut [f64],
-    a_new: &mut [f64],
-    p_new: &mut [f64],
-    mem: &StepMemory,
+    old: NodeFields,
+    new: NodeFieldsMut,
     scratch: &mut InteriorScratch,
 ) -> InteriorExchange {
+    let StepInputs { model, phi, pv, dt, memory: mem } = *step;
+    let NodeFieldsMut { u: u_new, a: a_new, p: p_new } = new;
     let seg = &model.segments[s];
     let (o, n) = (seg.offset, seg.nodes);
     let r = dt / seg.dx;
     let inv_rho = 1.0 / model.rho;
     let law = &model.law[o..o + n];
-    let phi = &model.phi[o..o + n];
-    let (u, a, p) = (&u[o..o + n], &a[o..o + n], &p[o..o + n]);
+    let phi = &phi[o..o + n];
+    let (u, a, p) = (&old.u[o..o + n], &old.a[o..o + n], &old.p[o..o + n]);
     let (pu, pa, pp) = (&mut scratch.u[..n], &mut scratch.a[..n], &mut scratch.p[..n]);
     let (i_now, i_known, i_weight) =
         (&mem.friction_now[o..o + n], &mem.friction_known[o..o + n], &mem.friction_weight[o..o + n]);

@@ -15,6 +15,7 @@
 //! continuity holds to the solver's tolerance at every step for any number of daughters (DESIGN-NOTES.md).
 
 use super::characteristic::{Characteristic, HalfCell};
+use super::fields::NodeFields;
 use super::model::JunctionModel;
 use super::tube_law::TubeLaw;
 
@@ -75,22 +76,21 @@ pub fn continuity_residual(j: &JunctionModel, ends: &[BranchEnd], old_a: &[f64],
 /// shrinking. Above it (every physiological state) the tolerance is relative to the pressure, as before.
 pub(crate) const PRESSURE_TOLERANCE_FLOOR: f64 = crate::units::DYN_CM2_PER_MMHG;
 
-/// Solve one junction. `law[k]`, `old_u[k]`, `old_a[k]`, `old_p[k]` are branch k's end node's tube law and time-n
-/// values; the characteristics are in `scratch.chars`. Writes the new end states into `out`. Returns the number of
-/// Newton iterations, or None if it did not converge.
-#[allow(clippy::too_many_arguments)]
+/// Solve one junction. `law[k]` is branch k's end node's tube law over the step, and `old.u[k]`, `old.a[k]`,
+/// `old.p[k]` its time-n values (indexed by branch, not by node); the characteristics and half cells are in
+/// `scratch`. Writes the new end states into `out`. Returns the number of Newton iterations, or None if it did not
+/// converge.
 pub fn solve(
     j: &JunctionModel,
     law: &[TubeLaw],
-    old_u: &[f64],
-    old_a: &[f64],
-    old_p: &[f64],
+    old: &NodeFields,
     rho: f64,
     dt: f64,
     scratch: &mut JunctionScratch,
     out: &mut [BranchEnd],
 ) -> Option<usize> {
     let m = j.branches.len();
+    let NodeFields { u: old_u, a: old_a, p: old_p } = *old;
     let JunctionScratch { chars, cells, p, res, jac } = scratch;
     p[..m].copy_from_slice(&old_p[..m]);
     // The step tolerance is relative to the pressures, but never below 1e-11 mmHg: at rest at exactly zero gauge

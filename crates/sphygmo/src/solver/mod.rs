@@ -1,49 +1,56 @@
-//! The solver: the model of the thesis's Chapter 2 stepped in time.
+//! The one-dimensional solver: the arterial tree of the thesis's Chapter 2 stepped in time, coupled to the 0-D
+//! models of [`crate::lumped`].
 //!
 //! - [`parameters`]: the governing parameters a user sets, in clinical units, with their ranges (Table 4.1);
 //! - [`model`]: a network and parameters flattened into CGS arrays (configuration, read-only while stepping);
 //! - [`state`]: what evolves (struct of arrays over all nodes, terminal charges, ventricle, lumped loop);
+//! - [`fields`]: views of the node fields and of what one step reads, for the schemes below;
 //! - [`interior`]: MacCormack (2.2.11)–(2.2.13); [`characteristic`]: the coupling of every boundary to the interior;
 //! - boundaries: [`junction`] (2.3.1)–(2.3.13), [`terminal`] (2.3.22)–(2.3.43), [`heart`] (2.3.14)–(2.3.21);
 //! - [`inlet`]: the ventricle or a prescribed inflow at the root;
 //! - [`memory`]: Zielke friction and viscoelastic creep at every node, recursive or by direct history sums;
-//! - [`lumped_loop`]: the venous and pulmonary loop with the right ventricle (2.4.1)–(2.4.8);
-//! - [`lumped_model`]: the whole circulation in 0-D (closed, or Section 4.3's reduced form), the screening model of
-//!   Section 4.4;
-//! - [`baroreflex`]: the baroreceptor reflex of Section 2.5 as a per-beat state machine any driver can feed;
+//! - [`kelvin_voigt`]: the Kelvin–Voigt wall's viscous step;
+//! - [`workspace`]: the per-step scratch; [`coupling`]: the lumped loop on its own clock (2.4.1)–(2.4.8), the
+//!   volume bookkeeping and the baroreflex's effectors in force;
+//! - [`recorder`]: probes and the recording of a beat;
 //! - [`plausibility`]: the physical checks every finished run passes before it is reported;
-//! - [`simulation`]: the driver that owns the time loop, its steady-state detection, probes and recording.
+//! - [`driver`]: the [`Solver`], which owns the time loop, its phases, and runs beats to the periodic steady state
+//!   with [`crate::steady_state`].
 //!
 //! Assumptions are those of Section 2.2.1: incompressible Newtonian blood, one-dimensional flow, linearly tapered
 //! segments, leakage proportional to transmural pressure.
 
-pub mod baroreflex;
 pub mod characteristic;
+pub mod coupling;
+pub mod driver;
+pub mod fields;
 pub mod heart;
 pub mod inlet;
 pub mod interior;
 pub mod junction;
 pub mod kelvin_voigt;
-pub mod lumped_loop;
-pub mod lumped_model;
 pub mod memory;
 pub mod model;
 pub mod parameters;
 pub mod plausibility;
-pub mod simulation;
+pub mod recorder;
 pub mod state;
 pub mod terminal;
 pub mod tube_law;
+pub mod workspace;
 
-pub use baroreflex::{Baroreflex, BaroreflexError, BaroreflexParams, ImpulseResponse, ReflexBaseline, ReflexEffect};
-pub use inlet::{Inlet, PeriodicWaveform};
-pub use lumped_model::{
-    BeatSummary, Circulation, LumpedBeat, LumpedError, LumpedModel, LumpedOptions, LumpedResult, SvrStep,
+// The 0-D models' old paths (`solver::lumped_model`, `solver::baroreflex`, `solver::lumped_loop`), kept for now.
+pub use crate::lumped::{baroreflex, lumped_loop, lumped_model};
+pub use crate::lumped::{
+    Baroreflex, BaroreflexError, BaroreflexParams, BeatSummary, Circulation, ImpulseResponse, LumpedBeat, LumpedError,
+    LumpedModel, LumpedOptions, LumpedResult, ReflexBaseline, ReflexEffect, SvrStep,
 };
+pub use driver::{BeatObserver, RunResult, Solver, SolverError};
+pub use inlet::{Inlet, PeriodicWaveform};
 pub use memory::MemoryKind;
 pub use model::{Friction, Model, SolverOptions, Wall};
 pub use parameters::{ParameterError, ParameterInfo, Parameters, PARAMETERS};
-pub use simulation::{BeatObserver, Probe, Recording, RunResult, Simulation, SolverError, Trace};
+pub use recorder::{Probe, Recording, Trace};
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

@@ -81,10 +81,10 @@ pub struct SolverOptions {
     pub initial_pressure_mmhg: f64,
     /// The whole closed circulation, or Section 4.3's reduced model: the ventricle filled to EDV at each beat's
     /// start, the arteries draining to the constant venous pressure `pv` (the CVP), no loop.
-    pub circulation: super::lumped_model::Circulation,
+    pub circulation: crate::lumped::lumped_model::Circulation,
     /// The baroreflex (Section 2.5), off by default: its parameters and the probe whose beat-mean pressure it
     /// senses (the carotid sinus).
-    pub baroreflex: Option<(super::baroreflex::BaroreflexParams, super::simulation::Probe)>,
+    pub baroreflex: Option<(crate::lumped::baroreflex::BaroreflexParams, super::recorder::Probe)>,
 }
 
 impl SolverOptions {
@@ -125,7 +125,7 @@ impl Default for SolverOptions {
             steady_tolerance: 0.005,
             sample_interval_s: 1e-3,
             initial_pressure_mmhg: 90.0,
-            circulation: super::lumped_model::Circulation::Closed,
+            circulation: crate::lumped::lumped_model::Circulation::Closed,
             baroreflex: None,
         }
     }

@@ -6,10 +6,10 @@ use crate::network::{standard_case, Network, Terminal};
 use crate::units::DYN_CM2_PER_MMHG;
 use crate::verify::cases::{peak_in, pressure_histories, pulse, tube_network, wave_options, Outlet, Tube, MATCHED};
 
-pub(crate) fn standard_simulation(options: SolverOptions) -> Simulation {
+pub(crate) fn standard_simulation(options: SolverOptions) -> Solver {
     let net = standard_case();
     let params = Parameters::nominal(&net);
-    Simulation::new(Model::new(&net, &params, options))
+    Solver::new(Model::new(&net, &params, options))
 }
 
 fn site_probes(net: &Network) -> Vec<Probe> {
@@ -110,7 +110,7 @@ fn profile_friction_gives_its_steady_pressure_drop() {
         let net = Network::new(d).unwrap();
         let options = SolverOptions { friction: Friction::Profile { gamma }, ..wave_options() };
         let params = Parameters::nominal(&net);
-        let mut sim = Simulation::new(Model::new(&net, &params, options));
+        let mut sim = Solver::new(Model::new(&net, &params, options));
         while sim.state().t < 3.0 {
             sim.step().unwrap();
         }
@@ -148,7 +148,7 @@ fn prescribed_inflow_without_a_loop_conserves_volume() {
     let model = Model::new(&net, &params, wave_options());
     assert!(model.lumped.is_none());
     assert!(matches!(model.inlet, Inlet::Flow(_)));
-    let mut sim = Simulation::new(model);
+    let mut sim = Solver::new(model);
     let v0 = sim.blood_volume();
     while sim.state().t < 1.5 {
         sim.step().unwrap();
@@ -174,7 +174,7 @@ fn junction_conserves_mass_to_round_off() {
     let net = standard_case();
     let params = Parameters::nominal(&net);
     let model = Model::new(&net, &params, SolverOptions::default());
-    let mut sim = Simulation::new(model);
+    let mut sim = Solver::new(model);
     let v0 = sim.blood_volume();
     let mut worst = 0.0f64;
     for _ in 0..3000 {
@@ -271,7 +271,7 @@ fn direct_and_recursive_memory_agree_on_a_damped_tube() {
             ..wave_options()
         };
         let model = Model::new(&net, &Parameters::nominal(&net), opts).with_prescribed_inflow(pulse(20.0, 0.05, 0.02));
-        let mut sim = Simulation::new(model);
+        let mut sim = Solver::new(model);
         let probe = Probe { name: "m".into(), segment: 0, position: 30.0 };
         let mut out = Vec::new();
         while sim.state().t < 0.5 {
@@ -302,7 +302,7 @@ fn step_overshoot(friction: Friction, wall: Wall, dx: f64) -> f64 {
     let inflow = PeriodicWaveform::new(4.0, times, values).unwrap();
     let opts = SolverOptions { friction, wall, ..wave_options() };
     let model = Model::new(&net, &Parameters::nominal(&net), opts).with_prescribed_inflow(inflow);
-    let mut sim = Simulation::new(model);
+    let mut sim = Solver::new(model);
     let probe = Probe { name: "m".into(), segment: 0, position: 60.0 / dx };
     let mut p = Vec::new();
     // Until just before the front, reflected at the matched end, could return (it does not: Γ = 0).
@@ -346,7 +346,7 @@ fn reduced_model_matches_the_full_model_given_its_filling() {
     let mut params = Parameters::nominal(&net);
     params.set("pv", hf.mean_venous_pressure_mmhg).unwrap();
     let options = SolverOptions { circulation: Circulation::Reduced { edv_ml: hf.lv_edv_ml }, ..Default::default() };
-    let mut reduced = Simulation::new(Model::new(&net, &params, options));
+    let mut reduced = Solver::new(Model::new(&net, &params, options));
     let rr = reduced.run(&probes, &mut ()).unwrap();
     assert!(rr.converged);
     assert!(rr.volume_drift_ml.abs() < 1e-6, "reduced-model accounting: drift {}", rr.volume_drift_ml);
@@ -381,7 +381,7 @@ fn baroreflex_defends_pressure_in_the_distributed_model() {
             baroreflex: reflex.then(|| (baroreflex::BaroreflexParams::davis(100.0), carotid.clone())),
             ..Default::default()
         };
-        let mut sim = Simulation::new(Model::new(&net, &params, options));
+        let mut sim = Solver::new(Model::new(&net, &params, options));
         let r = sim.run(&probes, &mut ()).unwrap();
         assert!(r.volume_drift_ml.abs() < 1e-6, "drift {} ml", r.volume_drift_ml);
         crate::analysis::hemodynamics::summarize(&r.recording, r.recording.period_s)

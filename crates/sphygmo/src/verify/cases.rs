@@ -7,7 +7,7 @@ use crate::network::{
     NetworkDescription, Segment, Site, Terminal,
 };
 use crate::solver::{
-    Friction, Model, Parameters, PeriodicWaveform, Probe, Simulation, SolverError, SolverOptions, Wall,
+    Friction, Model, Parameters, PeriodicWaveform, Probe, Solver, SolverError, SolverOptions, Wall,
 };
 use crate::units::{mmhg_to_dyn_cm2, DYN_CM2_PER_MMHG};
 use num_complex::Complex64;
@@ -168,7 +168,7 @@ pub fn pressure_histories(
 ) -> Result<(Vec<f64>, Vec<Vec<f64>>), SolverError> {
     let params = Parameters::nominal(&net);
     let model = Model::new(net, &params, options).with_prescribed_inflow(inflow);
-    let mut sim = Simulation::new(model);
+    let mut sim = Solver::new(model);
     let mut t = Vec::new();
     let mut out = vec![Vec::new(); probes.len()];
     while sim.state().t < t_end {
@@ -377,7 +377,7 @@ pub fn womersley() -> Vec<CaseResult> {
         let opts = SolverOptions { friction: Friction::Zielke, wall: Wall::Elastic, ..wave_options() };
         let params = Parameters::nominal(&net);
         let model = Model::new(&net, &params, opts).with_prescribed_inflow(inflow);
-        let mut sim = Simulation::new(model);
+        let mut sim = Solver::new(model);
         let (x1, x2) = (1.5, 4.5);
         let probes = [probe_at(0, x1, dx), probe_at(0, x2, dx), probe_at(0, 3.0, dx)];
         // Ten periods to forget the start, then one recorded.
@@ -436,7 +436,7 @@ pub fn kelvin_voigt_wave() -> Vec<CaseResult> {
     let net = Network::new(d).expect("a valid tube");
     let rho = net.description().blood.density_g_cm3;
     let options = SolverOptions { wall: Wall::KelvinVoigt { b0: nu * rho * area.sqrt(), b1: 0.0 }, ..wave_options() };
-    let mut sim = Simulation::new(Model::new(&net, &Parameters::nominal(&net), options));
+    let mut sim = Solver::new(Model::new(&net, &Parameters::nominal(&net), options));
     let (x1, x2) = (40.0, 140.0);
     let probes = [probe_at(0, x1, dx), probe_at(0, x2, dx)];
     let k = w / Complex64::new(c0 * c0, w * nu).sqrt();
@@ -485,7 +485,7 @@ pub fn grid_convergence() -> Vec<CaseResult> {
         let params = Parameters::nominal(&net);
         let zero = PeriodicWaveform::new(4.0, vec![0.0, 1.0], vec![0.0, 0.0]).expect("valid");
         let model = Model::new(&net, &params, wave_options()).with_prescribed_inflow(zero);
-        let mut sim = Simulation::new(model);
+        let mut sim = Solver::new(model);
         let n = sim.state().a.len();
         for i in 0..n {
             let x = i as f64 * dx;
@@ -516,7 +516,7 @@ pub fn conservation() -> Vec<CaseResult> {
     let net = standard_case();
     let params = Parameters::nominal(&net);
     let options = SolverOptions { min_beats: 10, max_beats: 10, steady_tolerance: 0.0, ..Default::default() };
-    let mut sim = Simulation::new(Model::new(&net, &params, options));
+    let mut sim = Solver::new(Model::new(&net, &params, options));
     match sim.run(&[], &mut ()) {
         Ok(r) => {
             vec![CaseResult::new(case, "relative change of volume", 0.0, r.volume_drift_ml / r.blood_volume_ml, 1e-9)]

@@ -9,7 +9,7 @@
 //!   when the backflow since opening reaches the closing volume (the backflow returns to the ventricle);
 //! - the mitral valve (2.3.19): q = (P_pv − P_lv)/R_pv while positive and the aortic valve is closed;
 //! - the right ventricle and the venous–pulmonary loop (2.4.1)–(2.4.8), `lumped_loop::derivative`, and the same
-//!   initial state `lumped_loop::initial_state` as [`super::Simulation::new`] (venous pressure `pv` sets the
+//!   initial state `lumped_loop::initial_state` as [`crate::solver::Solver::new`] (venous pressure `pv` sets the
 //!   stressed volume; arteries at [`LumpedOptions::initial_pressure_mmhg`]).
 //!
 //! The systemic arteries are one three-element windkessel: the root's characteristic impedance Z_c = ρc0/A0 (of
@@ -31,20 +31,23 @@
 //! volumes) with a fixed step per beat, at most [`LumpedOptions::max_step_s`], ending exactly on the beat's end. The
 //! aortic valve opens and closes at the instant its condition is met inside a step (located by regula falsi on
 //! the RK4 sub-step), not at the next step boundary: otherwise the beat map jumps by a step whenever the opening
-//! instant crosses a step boundary, and some parameter sets hop between two states forever instead of settling. The steady state is the distributed driver's criterion: the RMS change
-//! of the aortic root pressure between consecutive beats, as a fraction of pulse pressure, below a tolerance. In
-//! the reduced circulation the only state a beat carries to the next is the arterial volume, so the beat map is a
-//! scalar function and its fixed point is found by secant steps between beats (checked by a final beat that starts
-//! where the previous one ended).
+//! instant crosses a step boundary, and some parameter sets hop between two states forever instead of settling.
+//!
+//! The steady state is found by the driver the distributed model uses, [`crate::steady_state`]: the RMS change of
+//! the aortic root pressure between consecutive beats (sampled at every step end), as a fraction of pulse
+//! pressure, below a tolerance. In the reduced circulation the only state a beat carries to the next is the
+//! arterial volume, so the beat map is a scalar function and its fixed point is found by secant steps between beats
+//! (the beat after a jump is not compared with the one before it, so the steady state is checked by a beat that
+//! starts where the previous one ended).
 
 use super::baroreflex::{Baroreflex, BaroreflexError, ReflexBaseline};
-use super::heart::{valve_jet_drive, ventricular_pressure};
+use crate::solver::heart::{valve_jet_drive, ventricular_pressure};
 use super::lumped_loop;
-use super::model::{HeartModel, LoopModel, Model, SolverOptions};
-use super::parameters::Parameters;
-use super::simulation::beat_change;
-use super::state::LumpedState;
-use super::tube_law::TubeLaw;
+use crate::solver::model::{HeartModel, LoopModel, Model, SolverOptions};
+use crate::solver::parameters::Parameters;
+use crate::steady_state::{self, PeriodicSystem, SteadyStateCriterion};
+use crate::solver::state::LumpedState;
+use crate::solver::tube_law::TubeLaw;
 use crate::network::Network;
 use crate::units::{
     cgs_to_mmhg_per_ml, cgs_to_pru, dyn_cm2_to_mmhg, ml_s_to_l_min, mmhg_per_ml_to_cgs, mmhg_to_dyn_cm2,
@@ -158,11 +161,11 @@ pub struct BeatSummary {
 }
 
 impl BeatSummary {
-    /// What, if anything, makes this beat physically impossible (see [`super::plausibility`]): a non-finite
+    /// What, if anything, makes this beat physically impossible (see [`crate::solver::plausibility`]): a non-finite
     /// value, a mean or peak pressure outside −50…400 mmHg, a ventricle ejecting less than 1 ml. `None` if
     /// plausible. For the beats of a transient, which no steady-state check covers.
     pub fn implausibility(&self) -> Option<String> {
-        use super::plausibility::{MIN_STROKE_VOLUME_ML, PRESSURE_CEILING_MMHG, PRESSURE_FLOOR_MMHG};
+        use crate::solver::plausibility::{MIN_STROKE_VOLUME_ML, PRESSURE_CEILING_MMHG, PRESSURE_FLOOR_MMHG};
         let values = [
             ("heart rate", self.heart_rate_bpm, "bpm"),
             ("mean root pressure", self.map_mmhg, "mmHg"),
@@ -214,13 +217,13 @@ pub struct LumpedResult {
 }
 
 impl LumpedResult {
-    /// What, if anything, makes this steady state physically impossible (see [`super::plausibility`]): a
+    /// What, if anything, makes this steady state physically impossible (see [`crate::solver::plausibility`]): a
     /// negative ventricular volume, pressures below the floor, a ventricle that never ejects, blood created or
     /// destroyed. `None` if plausible. (Not checked inside [`LumpedModel::run_to_steady_state`]: the screening of
     /// the parameter space runs it at thousands of points and discards implausible ones by their pressure and
     /// output.)
     pub fn implausibility(&self) -> Option<String> {
-        use super::plausibility::{blood_volume, ejection, pressure_floor, volume, Check};
+        use crate::solver::plausibility::{blood_volume, ejection, pressure_floor, volume, Check};
         let b = &self.beat;
         let mut c = Check::new(&b.time_s);
         c.period(self.summary.period_s);
@@ -306,7 +309,7 @@ impl LumpedModel {
     fn build(network: &Network, params: &Parameters, circulation: Circulation) -> Result<LumpedModel, LumpedError> {
         // The elastic law: its reference area and wave speed are the network's (the viscoelastic law's instantaneous
         // elastic area is A0/(1 + J∞)).
-        let options = SolverOptions { wall: super::model::Wall::Elastic, ..SolverOptions::default() };
+        let options = SolverOptions { wall: crate::solver::model::Wall::Elastic, ..SolverOptions::default() };
         let model = Model::new(network, params, options);
         let lumped_loop = model.lumped.ok_or(LumpedError::NoLoop)?;
         let root_law = model.law[model.heart.node];
@@ -625,62 +628,36 @@ impl LumpedModel {
         Ok(())
     }
 
-    /// Run whole beats from the initial state until the periodic steady state (or `max_beats`).
+    /// Run whole beats from the initial state until the periodic steady state (or `max_beats`), by the driver the
+    /// distributed model uses ([`steady_state::run_to_steady_state`]).
     pub fn run_to_steady_state(&mut self, opts: &LumpedOptions) -> Result<LumpedResult, LumpedError> {
         Self::check_options(opts)?;
         self.reset(opts.initial_pressure_mmhg);
         let v_start = self.blood_volume_ml();
         let reduced = matches!(self.circulation, Circulation::Reduced { .. });
-        let mut change;
-        let mut beats = 0;
-        let mut converged = false;
-        // Secant on the reduced circulation's beat map x ↦ F(x) (arterial volume at the beat's start and end).
-        let mut secant: Option<(f64, f64)> = None;
-        let mut jumped = false;
-        let mut summary;
-        loop {
-            let x = self.y[V_ART];
-            summary = self.run_beat(opts.max_step_s)?;
-            beats += 1;
-            let comparable = beats > 1 && !jumped;
-            jumped = false;
-            change = if comparable {
-                beat_change(&self.previous.root_pressure_mmhg, &self.current.root_pressure_mmhg)
-            } else {
-                f64::INFINITY
-            };
-            if beats >= opts.min_beats && change < opts.steady_tolerance {
-                converged = true;
-                break;
-            }
-            if beats >= opts.max_beats {
-                break;
-            }
-            std::mem::swap(&mut self.current, &mut self.previous);
-            if reduced && opts.accelerate {
-                let fx = self.y[V_ART];
-                let g = fx - x;
-                if let Some((x0, g0)) = secant {
-                    if (g - g0).abs() > 0.0 && (x - x0).abs() > 0.0 {
-                        let next = x - g * (x - x0) / (g - g0);
-                        // Only jump where it helps: a relative step the natural iteration would take long to make.
-                        if next.is_finite() && next > 0.0 && (next - fx).abs() > 1e-9 * fx.abs() {
-                            self.y[V_ART] = next;
-                            jumped = true;
-                        }
-                    }
-                }
-                secant = Some((x, g));
-            }
-        }
+        let criterion = SteadyStateCriterion {
+            min_beats: opts.min_beats,
+            max_beats: opts.max_beats,
+            tolerance: opts.steady_tolerance,
+        };
+        let mut run = SteadyRun {
+            model: self,
+            max_step_s: opts.max_step_s,
+            accelerate: reduced && opts.accelerate,
+            start_volume: 0.0,
+            secant: None,
+            summary: None,
+        };
+        let outcome = steady_state::run_to_steady_state(&mut run, &criterion)?;
+        let summary = run.summary.expect("at least one beat: max_beats ≥ 1 is checked");
         let volume_drift_ml = match self.circulation {
             Circulation::Closed => self.blood_volume_ml() - v_start,
             Circulation::Reduced { .. } => 0.0,
         };
         Ok(LumpedResult {
-            converged,
-            beats,
-            last_change: change,
+            converged: outcome.converged,
+            beats: outcome.beats,
+            last_change: outcome.last_change,
             summary,
             beat: self.current.clone(),
             volume_drift_ml,
@@ -765,6 +742,62 @@ impl LumpedModel {
             out.push(summary);
         }
         Ok(out)
+    }
+}
+
+/// The lumped model's beats as the periodic-steady-state driver sees them, with the reduced circulation's secant
+/// acceleration between beats. In the reduced circulation the only state a beat carries to the next is the arterial
+/// volume, so the beat map is a scalar function x ↦ F(x) (arterial volume at the beat's start and end) and its fixed
+/// point is found by secant steps on g(x) = F(x) − x; the beat after a jump starts where no beat ended, and is not
+/// compared with the one before it.
+struct SteadyRun<'a> {
+    model: &'a mut LumpedModel,
+    max_step_s: f64,
+    /// Secant steps between beats (reduced circulation with [`LumpedOptions::accelerate`]).
+    accelerate: bool,
+    /// Arterial volume at the start of the beat just run (cm³).
+    start_volume: f64,
+    /// The last beat's (x, g(x)).
+    secant: Option<(f64, f64)>,
+    /// The summary of the beat just run.
+    summary: Option<BeatSummary>,
+}
+
+impl PeriodicSystem for SteadyRun<'_> {
+    type Error = LumpedError;
+
+    fn run_beat(&mut self) -> Result<(), LumpedError> {
+        self.start_volume = self.model.y[V_ART];
+        self.summary = Some(self.model.run_beat(self.max_step_s)?);
+        Ok(())
+    }
+
+    fn root_pressures(&self) -> (&[f64], &[f64]) {
+        (&self.model.previous.root_pressure_mmhg, &self.model.current.root_pressure_mmhg)
+    }
+
+    fn next_beat(&mut self) -> bool {
+        let m = &mut *self.model;
+        std::mem::swap(&mut m.current, &mut m.previous);
+        if !self.accelerate {
+            return true;
+        }
+        let x = self.start_volume;
+        let fx = m.y[V_ART];
+        let g = fx - x;
+        let mut jumped = false;
+        if let Some((x0, g0)) = self.secant {
+            if (g - g0).abs() > 0.0 && (x - x0).abs() > 0.0 {
+                let next = x - g * (x - x0) / (g - g0);
+                // Only jump where it helps: a relative step the natural iteration would take long to make.
+                if next.is_finite() && next > 0.0 && (next - fx).abs() > 1e-9 * fx.abs() {
+                    m.y[V_ART] = next;
+                    jumped = true;
+                }
+            }
+        }
+        self.secant = Some((x, g));
+        !jumped
     }
 }
 

@@ -21,8 +21,8 @@
 //! pulmonary veins 2 mmHg above the veins, pulmonary arteries 6 mmHg above those, the left ventricle filled to the
 //! pulmonary venous pressure.
 
-use super::model::{HeartModel, LoopModel};
-use super::state::LumpedState;
+use crate::solver::model::{HeartModel, LoopModel};
+use crate::solver::state::LumpedState;
 use crate::units::mmhg_to_dyn_cm2;
 
 /// Pressures and flows of the loop at one instant (dyn/cm², cm³/s).

@@ -3,7 +3,7 @@
 
 use super::*;
 use crate::network::standard_case;
-use crate::solver::baroreflex::BaroreflexParams;
+use crate::lumped::baroreflex::BaroreflexParams;
 
 fn nominal() -> (Network, Parameters) {
     let net = standard_case();

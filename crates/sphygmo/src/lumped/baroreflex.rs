@@ -32,7 +32,7 @@
 //! LV E_max up to 15000 dyn/cm⁵ (11.25 mmHg/ml), RV up to 7500 dyn/cm⁵, `svr_scale` 0.25–4), so that a huge error cannot drive the
 //! model out of what it was built for.
 
-use super::parameters::PARAMETERS;
+use crate::solver::parameters::PARAMETERS;
 use std::collections::VecDeque;
 
 /// A unit-area triangular impulse response: zero before `delay_s`, rising linearly to its peak at `peak_s`, falling

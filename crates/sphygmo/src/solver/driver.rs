@@ -1,0 +1,748 @@
+//! The driver of the one-dimensional model: one [`Solver`] owns the [`Model`] (as built, read-only), the [`State`]
+//! (what evolves), the memory terms of friction and wall ([`Memory`]), the [`Workspace`] (per-step scratch) and the
+//! [`Coupling`] (the lumped loop on its own clock, the volume bookkeeping, the baroreflex's effectors in force).
+//! [`Solver::step`] advances one time step and reports what happened; [`Solver::run`] runs whole beats to the
+//! periodic steady state (Section 2.6: until the aortic root pressure over a beat repeats the previous beat's) by
+//! the driver the lumped model uses too ([`crate::steady_state`]), recording the last beat with a [`Recorder`].
+//! Progress is reported to a [`BeatObserver`]; the solver itself never prints.
+//!
+//! One step (all explicit in the time-n state, then implicit where a boundary needs it), one function each:
+//! 1. Δt from the Courant condition (2.2.13) times the CFL factor, shortened to end exactly on a beat boundary
+//!    ([`Solver::plan_step`]);
+//! 2. the outgoing characteristic at every boundary node, from the time-n state (2.3.30)–(2.3.40);
+//! 3. MacCormack on every segment's interior nodes (2.2.11)–(2.2.13);
+//! 4. junctions (2.3.1)–(2.3.13), terminals (2.3.22)–(2.3.43) and the heart (2.3.14)–(2.3.21) solved at the new
+//!    time level, then the new level committed (with the memory terms);
+//! 5. the lumped loop (2.4.1)–(2.4.8) advanced, every `loop_interval_steps`, with the averaged exchange flows;
+//! 6. a check for divergence (NaN, non-positive area, pressure outside −50…400 mmHg, supercritical flow, Courant
+//!    number above 1).
+
+use super::characteristic::{self, End, HalfCell};
+use super::coupling::{BoundaryExchange, Coupling};
+use super::fields::{NodeFields, NodeFieldsMut, StepInputs};
+use super::heart;
+use super::inlet::{self, Inlet};
+use super::interior;
+use super::junction;
+use super::kelvin_voigt;
+use super::memory::Memory;
+use super::model::{Friction, HeartModel, Model, Wall};
+use super::recorder::{Probe, Recorder, Recording};
+use super::state::{AorticValve, LeftVentricle, LumpedState, State};
+use super::terminal;
+use super::workspace::Workspace;
+use crate::lumped::baroreflex::{Baroreflex, ReflexBaseline};
+use crate::lumped::lumped_loop;
+use crate::lumped::lumped_model::Circulation;
+use crate::steady_state::{self, PeriodicSystem, SteadyStateCriterion};
+use crate::units::{dyn_cm2_to_mmhg, mmhg_to_dyn_cm2};
+
+/// Why a run stopped early. Every variant says where and when, in the user's units.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SolverError {
+    #[error(
+        "the run diverged at t = {time_s:.4} s: {what} at segment {segment_id} (\"{segment_name}\"), node {node} of \
+         {nodes} ({position_cm:.1} cm from its proximal end). Try a smaller CFL factor, a finer grid, or parameters \
+         closer to their nominal values"
+    )]
+    Diverged {
+        time_s: f64,
+        what: String,
+        segment_id: u32,
+        segment_name: String,
+        node: usize,
+        nodes: usize,
+        position_cm: f64,
+    },
+    #[error(
+        "the run diverged at t = {time_s:.4} s: {boundary} has no solution (Newton's method on its pressures \
+         failed) from {state}. Try a smaller CFL factor, a finer grid, or parameters closer to their nominal values"
+    )]
+    BoundaryFailed { boundary: String, time_s: f64, state: String },
+    #[error("the baroreflex stopped: {0}")]
+    Reflex(String),
+    /// The run finished but what it produced is physically impossible: reported instead of a summary, so that no
+    /// caller presents it as a result.
+    #[error(
+        "the run finished after {beats} beats but its result is physically implausible: {what}. The description or \
+         the parameters are outside what the model can represent; check them with `sphygmo network check`"
+    )]
+    Implausible { what: String, beats: usize },
+}
+
+/// The outcome of [`Solver::run`].
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RunResult {
+    /// The last beat.
+    pub recording: Recording,
+    pub converged: bool,
+    pub beats: usize,
+    /// RMS change of the root pressure between the last two beats, as a fraction of pulse pressure.
+    pub last_change: f64,
+    pub steps: u64,
+    pub nodes: usize,
+    /// Total blood volume at the end minus at the start (ml).
+    pub volume_drift_ml: f64,
+    /// Total blood volume at the start (ml above the compartments' zero-pressure volumes, plus the tree's).
+    pub blood_volume_ml: f64,
+}
+
+/// Told after every beat; the CLI draws a progress bar with it.
+pub trait BeatObserver {
+    fn beat_finished(&mut self, beat: usize, change: f64, time_s: f64);
+}
+
+impl BeatObserver for () {
+    fn beat_finished(&mut self, _: usize, _: f64, _: f64) {}
+}
+
+/// What one step did.
+#[derive(Debug, Clone, Copy)]
+pub struct StepReport {
+    pub dt: f64,
+    /// The step ended exactly on the end of a beat.
+    pub beat_completed: bool,
+}
+
+/// The plan of one step (phase 1).
+#[derive(Debug, Clone, Copy)]
+struct StepPlan {
+    /// Time at the start and at the end of the step (s), and its length.
+    t: f64,
+    t_new: f64,
+    dt: f64,
+    at_beat_start: bool,
+    beat_completed: bool,
+}
+
+/// The one-dimensional model stepped in time.
+pub struct Solver {
+    model: Model,
+    state: State,
+    /// Friction and wall memory of every node.
+    memory: Memory,
+    workspace: Workspace,
+    coupling: Coupling,
+    /// The step used through the current beat: a whole number of steps per period, so that the memory terms'
+    /// coefficients are prepared once per beat.
+    beat_dt: f64,
+    steps: u64,
+}
+
+impl Solver {
+    /// A solver at its initial state: the arteries at `initial_pressure_mmhg` carrying their reference flows
+    /// scaled to that pressure, the ventricles filled to their diastolic pressure-volume relation, the venous
+    /// pressure `pv`.
+    pub fn new(model: Model) -> Solver {
+        let n = model.node_count();
+        let p_init = mmhg_to_dyn_cm2(model.options.initial_pressure_mmhg);
+        let pv = model.pv_initial;
+        // Flows at 90 mmHg: the reference (Murray) flows, scaled by the run's actual terminal resistance.
+        let flow_scale = model
+            .terminals
+            .first()
+            .map(|t| (p_init - pv) / (t.z0 + t.rs) / model.q_ref[t.node])
+            .filter(|x| x.is_finite())
+            .unwrap_or(0.0);
+        // The memory terms start from a steady past at the initial state: no friction convolution, the wall fully
+        // crept (A = (1 + J∞)·Aᵉ = the static law's area).
+        let friction_scale = (model.options.friction == Friction::Zielke).then(|| {
+            model.radius0.iter().map(|&r| crate::kernels::zielke::time_scale(r, model.rho, model.mu)).collect()
+        });
+        let creep = match model.options.wall {
+            Wall::Viscoelastic(c) => Some(c),
+            Wall::Elastic | Wall::KelvinVoigt { .. } => None,
+        };
+        let mut memory = Memory::new(n, friction_scale, creep, model.options.memory);
+        let p = vec![p_init; n];
+        let ae: Vec<f64> = (0..n).map(|i| model.law[i].elastic_area(p_init)).collect();
+        let mut u = vec![0.0; n];
+        for i in 0..n {
+            u[i] = model.q_ref[i] * flow_scale / ae[i];
+        }
+        memory.set_steady(&u, &ae);
+        let a: Vec<f64> = (0..n).map(|i| ae[i] + memory.step.creep_history_now[i]).collect();
+        for i in 0..n {
+            u[i] = model.q_ref[i] * flow_scale / a[i];
+        }
+        memory.set_steady(&u, &ae);
+        let terminal_charge = model.terminals.iter().map(|t| t.rs * (p_init - pv) / (t.rs + t.z0)).collect();
+        let h = &model.heart;
+        let (lumped, lv_volume, p_pulmonary_veins) = match &model.lumped {
+            Some(l) => {
+                let fill = lumped_loop::initial_state(l, h, pv);
+                (fill.lumped, fill.lv_volume, fill.p_pulmonary_veins)
+            }
+            // No loop (prescribed inflow): nothing is held outside the tree, and no ventricle.
+            None => (
+                LumpedState { venous: 0.0, right_ventricle: 0.0, pulmonary_arteries: 0.0, pulmonary_veins: 0.0 },
+                0.0,
+                pv,
+            ),
+        };
+        let state = State {
+            t: 0.0,
+            u,
+            a,
+            p,
+            terminal_charge,
+            lv: LeftVentricle {
+                volume: lv_volume,
+                pressure: heart::ventricular_pressure(&h.left, h.left.e_min, lv_volume, 0.0, h.pth),
+                valve_flow: 0.0,
+                valve_velocity: 0.0,
+                mitral_flow: 0.0,
+                valve: AorticValve::Closed,
+            },
+            lumped,
+        };
+        Solver {
+            workspace: Workspace::new(&model, &state),
+            coupling: Coupling::new(&model, pv, p_pulmonary_veins),
+            memory,
+            beat_dt: 0.0,
+            steps: 0,
+            model,
+            state,
+        }
+    }
+
+    /// The model as built (the baroreflex's changes are in [`Solver::heart`] and the coupling, not here).
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// The heart in force: the model's, with the period, beat start and contractilities the baroreflex set.
+    pub fn heart(&self) -> &HeartModel {
+        &self.coupling.effectors.heart
+    }
+
+    /// The venous pressure the tree sees now (dyn/cm²).
+    pub fn venous_pressure(&self) -> f64 {
+        self.coupling.pv
+    }
+
+    /// Per segment: the interior scheme's effective fluxes (cm³/s) at its first and last interfaces in the last
+    /// step.
+    pub fn interface_flux(&self) -> &[[f64; 2]] {
+        &self.workspace.interface_flux
+    }
+
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Volume drained to the fixed venous pressure since the start, when the model has no loop (cm³).
+    pub fn drained_volume(&self) -> f64 {
+        self.coupling.drained_volume
+    }
+
+    /// The tube law of node i at time n (with the wall's creep up to now).
+    #[inline]
+    fn law_now(&self, i: usize) -> super::tube_law::TubeLaw {
+        let st = &self.memory.step;
+        self.model.law[i].with_creep(st.creep_gain_now[i], st.creep_history_now[i])
+    }
+
+    /// The Courant-limited time step (2.2.13) times the CFL factor.
+    pub fn stable_dt(&self) -> f64 {
+        let m = &self.model;
+        let mut dt = f64::INFINITY;
+        for seg in &m.segments {
+            for i in seg.offset..seg.offset + seg.nodes {
+                let speed = self.state.u[i].abs() + self.law_now(i).wave_speed(self.state.p[i]);
+                dt = dt.min(seg.dx / speed);
+            }
+        }
+        m.options.cfl * dt
+    }
+
+    /// Total blood volume (cm³): the tree (trapezoidal rule), the junctions' control volumes, the terminals' charge,
+    /// the sinus, both ventricles, the loop and what is in transit to it, each vessel counted as often as it stands
+    /// for; less what a prescribed inlet has injected, so that it is conserved whatever drives the root.
+    pub fn blood_volume(&self) -> f64 {
+        let m = &self.model;
+        let s = &self.state;
+        let c = &self.coupling;
+        // Without a loop, what the terminals passed has left the model: counted in `drained_volume`.
+        let mut v = c.drained_volume;
+        for seg in &m.segments {
+            let a = &s.a[seg.offset..seg.offset + seg.nodes];
+            let inner: f64 = a[1..a.len() - 1].iter().sum();
+            v += seg.multiplicity * seg.dx * (0.5 * (a[0] + a[a.len() - 1]) + inner);
+        }
+        for j in &m.junctions {
+            for b in &j.branches {
+                v += m.segments[b.segment].multiplicity * b.x * s.a[b.node];
+            }
+        }
+        for (t, x) in m.terminals.iter().zip(&s.terminal_charge) {
+            v += t.multiplicity * t.cs * x;
+        }
+        v += m.heart.c_sinus * s.p[m.heart.node];
+        // (`v` started from what has drained out of the tree: to the reduced model's reservoir, or past the
+        // terminals when there is no loop.)
+        v + s.lv.volume + lumped_loop::volume(&s.lumped) + c.in_transit() - c.injected_volume
+            + c.effectors.venous_unstressed_shift
+    }
+
+    /// Advance one time step.
+    pub fn step(&mut self) -> Result<StepReport, SolverError> {
+        self.step_at_most(f64::INFINITY)
+    }
+
+    /// Mutable access to the state, to set up verification cases with their own initial conditions.
+    pub fn state_mut(&mut self) -> &mut State {
+        &mut self.state
+    }
+
+    /// Advance one time step no longer than `dt_max` (s): the phases of the module's list, in order.
+    pub fn step_at_most(&mut self, dt_max: f64) -> Result<StepReport, SolverError> {
+        let plan = self.plan_step(dt_max);
+        self.begin_step(&plan);
+        self.outgoing_characteristics(plan.dt);
+        let leaked = self.advance_interior(plan.dt);
+        let exchange = self.solve_boundaries(&plan, leaked)?;
+        self.commit(plan.t_new);
+        self.advance_loop(&plan, exchange);
+        self.check(plan.dt)?;
+        Ok(StepReport { dt: plan.dt, beat_completed: plan.beat_completed })
+    }
+
+    /// Section 4.3's reduced circulation: its EDV, or none for the closed one.
+    fn reduced_edv(&self) -> Option<f64> {
+        match self.model.options.circulation {
+            Circulation::Reduced { edv_ml } => Some(edv_ml),
+            Circulation::Closed => None,
+        }
+    }
+
+    /// Phase 1: the step's length. A whole number of equal steps to the end of the beat, re-planned at each beat
+    /// start and whenever the Courant limit falls below the planned step; the last one ends exactly on the beat's
+    /// end.
+    fn plan_step(&mut self, dt_max: f64) -> StepPlan {
+        let heart = &self.coupling.effectors.heart;
+        let (period, bs) = (heart.period, heart.beat_start);
+        let t = self.state.t;
+        let beat_end = bs + (((t - bs) / period + 1e-9).floor() + 1.0) * period;
+        let stable = self.stable_dt();
+        let phase = (t - bs) / period;
+        let at_beat_start = (phase - (phase + 1e-9).floor()).abs() < 1e-9;
+        if at_beat_start || self.beat_dt <= 0.0 || self.beat_dt > stable {
+            let steps = ((beat_end - t) / (0.9 * stable)).ceil().max(1.0);
+            self.beat_dt = (beat_end - t) / steps;
+        }
+        let mut dt = self.beat_dt.min(dt_max);
+        let beat_completed = t + dt >= beat_end - 1e-9 * period;
+        if beat_completed {
+            dt = beat_end - t;
+        }
+        let t_new = if beat_completed { beat_end } else { t + dt };
+        StepPlan { t, t_new, dt, at_beat_start, beat_completed }
+    }
+
+    /// Before the step: the memory terms' coefficients for Δt, and in the reduced model (Section 4.3) the ventricle
+    /// refilled to EDV, its valve closed, at every beat's start.
+    fn begin_step(&mut self, plan: &StepPlan) {
+        self.memory.begin_step(plan.dt);
+        if let (Some(edv), true) = (self.reduced_edv(), plan.at_beat_start) {
+            self.coupling.refill_ventricle(&mut self.state.lv, edv);
+        }
+    }
+
+    /// Phase 2: the outgoing characteristics at every junction branch, terminal and the root, from the time-n
+    /// state.
+    fn outgoing_characteristics(&mut self, dt: f64) {
+        let Solver { model: m, state, memory, workspace: w, coupling, .. } = self;
+        let step = step_inputs(m, coupling, memory, dt);
+        let old = NodeFields { u: &state.u, a: &state.a, p: &state.p };
+        for (jm, jw) in m.junctions.iter().zip(w.junctions.iter_mut()) {
+            for (k, b) in jm.branches.iter().enumerate() {
+                let end = if k == 0 { End::Distal } else { End::Proximal };
+                jw.scratch.chars[k] = characteristic::outgoing(&step, b.segment, end, &old);
+            }
+        }
+        for (tm, ch) in m.terminals.iter().zip(w.terminal_chars.iter_mut()) {
+            *ch = characteristic::outgoing(&step, tm.segment, End::Distal, &old);
+        }
+        w.root_char = characteristic::outgoing(&step, m.heart.segment, End::Proximal, &old);
+    }
+
+    /// Phase 3: the interior nodes of every segment (and the Kelvin–Voigt wall's viscous step), and the leakage the
+    /// tree loses over the step (cm³): interior nodes as the scheme removes it, end nodes by their half cells.
+    fn advance_interior(&mut self, dt: f64) -> f64 {
+        let Solver { model: m, state, memory, workspace: w, coupling, .. } = self;
+        let step = step_inputs(m, coupling, memory, dt);
+        let old = NodeFields { u: &state.u, a: &state.a, p: &state.p };
+        let (phi, pv, p) = (step.phi, step.pv, old.p);
+        let mut leaked = 0.0;
+        for (s, seg) in m.segments.iter().enumerate() {
+            let new = NodeFieldsMut { u: &mut w.u_new, a: &mut w.a_new, p: &mut w.p_new };
+            let ex = interior::advance_segment(&step, s, old, new, &mut w.interior);
+            w.interface_flux[s] = [ex.proximal_flux, ex.distal_flux];
+            if !m.wall_viscosity.is_empty() {
+                kelvin_voigt::advance_segment(m, s, dt, &mut w.u_new, &w.a_new, &mut w.viscous);
+            }
+            let lost = ex.leaked;
+            let ends = [seg.offset, seg.offset + seg.nodes - 1];
+            let half: f64 = ends.iter().map(|&i| 0.5 * seg.dx * dt * phi[i] * (p[i] - pv)).sum();
+            leaked += seg.multiplicity * (lost + half);
+        }
+        leaked
+    }
+
+    /// Phase 4: junctions, terminals and the root at the new time level, into the workspace's new fields; what
+    /// went to the veins (with the tree's `leaked` volume) and came from the pulmonary veins.
+    fn solve_boundaries(&mut self, plan: &StepPlan, leaked: f64) -> Result<BoundaryExchange, SolverError> {
+        self.solve_junctions(plan.dt)?;
+        let venous_inflow = leaked + self.solve_terminals(plan.dt)?;
+        let mitral_volume = self.solve_root(plan)?;
+        Ok(BoundaryExchange { venous_inflow, mitral_volume })
+    }
+
+    /// The junctions (2.3.1)–(2.3.13).
+    fn solve_junctions(&mut self, dt: f64) -> Result<(), SolverError> {
+        let Solver { model: m, state, memory, workspace: w, coupling, .. } = self;
+        let step = step_inputs(m, coupling, memory, dt);
+        let old = NodeFields { u: &state.u, a: &state.a, p: &state.p };
+        for (jm, jw) in m.junctions.iter().zip(w.junctions.iter_mut()) {
+            for (k, b) in jm.branches.iter().enumerate() {
+                let (end, side) = if k == 0 { (End::Distal, 1) } else { (End::Proximal, 0) };
+                jw.scratch.cells[k] = HalfCell::new(&step, b.segment, end, w.interface_flux[b.segment][side], &old);
+                jw.old[0][k] = old.u[b.node];
+                jw.old[1][k] = old.a[b.node];
+                jw.old[2][k] = old.p[b.node];
+                jw.law[k] = step_law(m, &memory.step, b.node);
+            }
+            let branch_old = NodeFields { u: &jw.old[0], a: &jw.old[1], p: &jw.old[2] };
+            junction::solve(jm, &jw.law, &branch_old, m.rho, dt, &mut jw.scratch, &mut jw.ends).ok_or_else(|| {
+                let seg = &m.segments[jm.branches[0].segment];
+                let nodes: Vec<usize> = jm.branches.iter().map(|b| b.node).collect();
+                boundary_failed(
+                    state,
+                    format!("junction {} (parent segment {} \"{}\")", jm.id, seg.id, seg.name),
+                    &nodes,
+                )
+            })?;
+            for (b, e) in jm.branches.iter().zip(jw.ends.iter()) {
+                w.u_new[b.node] = e.u;
+                w.a_new[b.node] = e.a;
+                w.p_new[b.node] = e.p;
+            }
+        }
+        Ok(())
+    }
+
+    /// The terminals (2.3.22)–(2.3.43), with the resistances in force; the volume they passed to the veins (cm³).
+    fn solve_terminals(&mut self, dt: f64) -> Result<f64, SolverError> {
+        let Solver { model: m, state, memory, workspace: w, coupling, .. } = self;
+        let step = step_inputs(m, coupling, memory, dt);
+        let old = NodeFields { u: &state.u, a: &state.a, p: &state.p };
+        let mut outflow = 0.0;
+        for (k, tm) in coupling.effectors.terminals.iter().enumerate() {
+            let i = tm.node;
+            let cell = HalfCell::new(&step, tm.segment, End::Distal, w.interface_flux[tm.segment][1], &old);
+            let law = step_law(m, &memory.step, i);
+            let sol =
+                terminal::solve(tm, &law, &w.terminal_chars[k], &cell, old.p[i], state.terminal_charge[k], step.pv, dt)
+                    .ok_or_else(|| {
+                        let seg = &m.segments[tm.segment];
+                        boundary_failed(state, format!("terminal on segment {} (\"{}\")", seg.id, seg.name), &[i])
+                    })?;
+            w.u_new[i] = sol.u;
+            w.a_new[i] = sol.a;
+            w.p_new[i] = sol.p;
+            state.terminal_charge[k] = sol.charge;
+            outflow += tm.multiplicity * sol.outflow_volume;
+        }
+        Ok(outflow)
+    }
+
+    /// The root: the ventricle and its valves (2.3.14)–(2.3.21), or a prescribed inflow; the volume the ventricle
+    /// took through the mitral valve (cm³).
+    fn solve_root(&mut self, plan: &StepPlan) -> Result<f64, SolverError> {
+        // No mitral filling in the reduced model: the ventricle keeps its end-systolic volume until the next beat.
+        let p_filling = if self.reduced_edv().is_some() { f64::NEG_INFINITY } else { self.coupling.p_pulmonary_veins };
+        let Solver { model: m, state, memory, workspace: w, coupling, .. } = self;
+        let (t, t_new, dt) = (plan.t, plan.t_new, plan.dt);
+        let step = step_inputs(m, coupling, memory, dt);
+        let old = NodeFields { u: &state.u, a: &state.a, p: &state.p };
+        let i = m.heart.node;
+        let root_cell =
+            HalfCell::new(&step, m.heart.segment, End::Proximal, w.interface_flux[m.heart.segment][0], &old);
+        let root_law = step_law(m, &memory.step, i);
+        let mut mitral_volume = 0.0;
+        match &m.inlet {
+            Inlet::Ventricle => {
+                let hs = heart::solve(
+                    &coupling.effectors.heart,
+                    &root_law,
+                    &w.root_char,
+                    &root_cell,
+                    &state.lv,
+                    old.p[i],
+                    p_filling,
+                    m.lumped.as_ref().expect("a heart comes with its loop (validated)").r_pv,
+                    m.rho,
+                    t_new,
+                    dt,
+                )
+                .ok_or_else(|| boundary_failed(state, "aortic root and valve".to_string(), &[i]))?;
+                w.u_new[i] = hs.u;
+                w.a_new[i] = hs.a;
+                w.p_new[i] = hs.p;
+                state.lv = hs.lv;
+                mitral_volume = hs.mitral_volume;
+            }
+            Inlet::Flow(wave) => {
+                let (q_old, q_new) = (wave.at(t), wave.at(t_new));
+                let (un, an, pn) = inlet::prescribed_flow(&root_law, &w.root_char, &root_cell, q_old, q_new, dt);
+                w.u_new[i] = un;
+                w.a_new[i] = an;
+                w.p_new[i] = pn;
+                state.lv.valve_flow = q_new;
+                coupling.injected_volume += 0.5 * (q_old + q_new) * dt;
+            }
+        }
+        Ok(mitral_volume)
+    }
+
+    /// The new time level becomes the state; the memory terms are committed with the new velocities and elastic
+    /// areas.
+    fn commit(&mut self, t_new: f64) {
+        let Solver { model: m, state, memory, workspace: w, .. } = self;
+        std::mem::swap(&mut state.u, &mut w.u_new);
+        std::mem::swap(&mut state.a, &mut w.a_new);
+        std::mem::swap(&mut state.p, &mut w.p_new);
+        state.t = t_new;
+        self.steps += 1;
+        // The elastic areas only feed the wall's creep: skip them for an elastic wall.
+        if memory.has_creep() {
+            for (i, ae) in w.elastic_area.iter_mut().enumerate() {
+                *ae = m.law[i].elastic_area(state.p[i]);
+            }
+        }
+        memory.end_step(&state.u, &w.elastic_area);
+    }
+
+    /// Phase 5: the loop, on its own clock; in the reduced model a reservoir at the constant venous pressure.
+    fn advance_loop(&mut self, plan: &StepPlan, exchange: BoundaryExchange) {
+        let reduced = self.reduced_edv().is_some();
+        self.coupling.advance(
+            &self.model,
+            reduced,
+            &mut self.state.lumped,
+            plan.t_new,
+            plan.dt,
+            plan.beat_completed,
+            exchange,
+        );
+    }
+
+    /// Phase 6, divergence: NaN, non-positive area, pressure out of range, Courant number above 1.
+    fn check(&self, dt: f64) -> Result<(), SolverError> {
+        let m = &self.model;
+        let s = &self.state;
+        let (p_lo, p_hi) = (mmhg_to_dyn_cm2(-50.0), mmhg_to_dyn_cm2(400.0));
+        for (sn, seg) in m.segments.iter().enumerate() {
+            for j in 0..seg.nodes {
+                let i = seg.offset + j;
+                let what = if !(s.a[i] > 0.0) {
+                    Some(format!("the area became {:.4} cm²", s.a[i]))
+                } else if !s.u[i].is_finite() || !s.p[i].is_finite() {
+                    Some(format!("pressure {:.1} mmHg, velocity {} cm/s", dyn_cm2_to_mmhg(s.p[i]), s.u[i]))
+                } else if s.p[i] < p_lo || s.p[i] > p_hi {
+                    Some(format!("the pressure reached {:.1} mmHg (outside −50…400 mmHg)", dyn_cm2_to_mmhg(s.p[i])))
+                } else if s.u[i].abs() >= self.law_now(i).wave_speed(s.p[i]) {
+                    Some(format!(
+                        "the flow became supercritical: |u| = {:.1} cm/s reached the wave speed {:.1} cm/s",
+                        s.u[i].abs(),
+                        self.law_now(i).wave_speed(s.p[i])
+                    ))
+                } else {
+                    let courant = (s.u[i].abs() + self.law_now(i).wave_speed(s.p[i])) * dt / seg.dx;
+                    (courant > 1.0).then(|| format!("the Courant number reached {courant:.3} (> 1)"))
+                };
+                if let Some(what) = what {
+                    let _ = sn;
+                    return Err(SolverError::Diverged {
+                        time_s: s.t,
+                        what,
+                        segment_id: seg.id,
+                        segment_name: seg.name.clone(),
+                        node: j,
+                        nodes: seg.nodes,
+                        position_cm: j as f64 * seg.dx,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Pressure (dyn/cm²), velocity (cm/s) and flow (cm³/s) at a probe, interpolated between nodes.
+    pub fn sample(&self, probe: &Probe) -> (f64, f64, f64) {
+        let seg = &self.model.segments[probe.segment];
+        let pos = probe.position.clamp(0.0, (seg.nodes - 1) as f64);
+        let j = (pos.floor() as usize).min(seg.nodes - 2);
+        let w = pos - j as f64;
+        let i = seg.offset + j;
+        let s = &self.state;
+        let lerp = |x: &[f64]| x[i] + w * (x[i + 1] - x[i]);
+        let (p, u, a) = (lerp(&s.p), lerp(&s.u), lerp(&s.a));
+        (p, u, u * a)
+    }
+
+
+    /// Run one whole beat from a beat boundary, recorded by `recorder`.
+    fn run_beat(&mut self, recorder: &mut Recorder) -> Result<(), SolverError> {
+        recorder.begin_beat(self);
+        loop {
+            let t_old = self.state.t;
+            let report = self.step()?;
+            recorder.record_step(self, t_old);
+            if report.beat_completed {
+                return Ok(());
+            }
+        }
+    }
+
+    /// Run whole beats until the periodic steady state (or `max_beats`), recording the last beat at `probes`.
+    pub fn run(&mut self, probes: &[Probe], observer: &mut dyn BeatObserver) -> Result<RunResult, SolverError> {
+        let opts = self.model.options.clone();
+        let v_start = self.blood_volume();
+        let root = Probe { name: "__root".into(), segment: self.model.heart.segment, position: 0.0 };
+        // The baroreflex senses the beat-mean pressure at its probe (recorded just before the root's).
+        let mut reflex = match &opts.baroreflex {
+            Some((params, _)) => {
+                let h = self.heart();
+                let baseline = ReflexBaseline {
+                    rr_interval_s: h.period,
+                    elv_max_mmhg_ml: crate::units::cgs_to_mmhg_per_ml(h.left.e_max),
+                    erv_max_mmhg_ml: crate::units::cgs_to_mmhg_per_ml(h.right.e_max),
+                    svr_scale: 1.0,
+                    peripheral_resistance_pru: self.model.peripheral_resistance_pru,
+                };
+                Some(Baroreflex::new(params.clone(), baseline).map_err(|e| SolverError::Reflex(e.to_string()))?)
+            }
+            None => None,
+        };
+        let sensor = opts.baroreflex.as_ref().map(|(_, sensor)| sensor);
+        let mut recorder = Recorder::new(probes, sensor, root, opts.sample_interval_s);
+        let criterion = SteadyStateCriterion {
+            min_beats: opts.min_beats,
+            max_beats: opts.max_beats,
+            tolerance: opts.steady_tolerance,
+        };
+        let mut beats = Beats { solver: self, recorder: &mut recorder, reflex: reflex.as_mut(), observer };
+        let outcome = steady_state::run_to_steady_state(&mut beats, &criterion)?;
+        let result = RunResult {
+            recording: recorder.into_recording(),
+            converged: outcome.converged,
+            beats: outcome.beats,
+            last_change: outcome.last_change,
+            steps: self.steps,
+            nodes: self.model.node_count(),
+            volume_drift_ml: self.blood_volume() - v_start,
+            blood_volume_ml: v_start,
+        };
+        match implausibility(&result, matches!(self.model.inlet, Inlet::Ventricle)) {
+            Some(what) => Err(SolverError::Implausible { what, beats: outcome.beats }),
+            None => Ok(result),
+        }
+    }
+}
+
+/// The solver's beats as the periodic-steady-state driver sees them: each beat recorded, progress reported, and
+/// the baroreflex fed the beat's mean pressure at its probe and applied at the beat's end.
+struct Beats<'a> {
+    solver: &'a mut Solver,
+    recorder: &'a mut Recorder,
+    reflex: Option<&'a mut Baroreflex>,
+    observer: &'a mut dyn BeatObserver,
+}
+
+impl PeriodicSystem for Beats<'_> {
+    type Error = SolverError;
+
+    fn run_beat(&mut self) -> Result<(), SolverError> {
+        self.solver.run_beat(self.recorder)
+    }
+
+    fn root_pressures(&self) -> (&[f64], &[f64]) {
+        self.recorder.root_pressures()
+    }
+
+    fn beat_finished(&mut self, beat: usize, change: f64) -> Result<(), SolverError> {
+        let t = self.solver.state.t;
+        self.observer.beat_finished(beat, change, t);
+        if let Some(reflex) = self.reflex.as_deref_mut() {
+            let mean = self.recorder.baroreceptor_mean().expect("a baroreflex comes with its probe");
+            let heart = self.solver.heart();
+            let start = heart.beat_start.max(t - heart.period);
+            reflex.observe_beat(start, t, mean).map_err(|e| SolverError::Reflex(e.to_string()))?;
+            let effect = reflex.effect(t);
+            let s = &mut *self.solver;
+            s.coupling.apply_reflex(&effect, t, &mut s.state.lumped, s.model.lumped.as_ref());
+        }
+        Ok(())
+    }
+
+    fn next_beat(&mut self) -> bool {
+        self.recorder.next_beat();
+        true
+    }
+}
+
+/// What one step reads besides the fields.
+fn step_inputs<'a>(model: &'a Model, coupling: &'a Coupling, memory: &'a Memory, dt: f64) -> StepInputs<'a> {
+    StepInputs { model, phi: &coupling.effectors.phi, pv: coupling.pv, dt, memory: &memory.step }
+}
+
+/// What, if anything, makes a finished run physically impossible (see [`super::plausibility`]).
+fn implausibility(r: &RunResult, ventricle_drives: bool) -> Option<String> {
+    use super::plausibility::{blood_volume, ejection, finite, pressure_floor, volume, Check};
+    let rec = &r.recording;
+    let mut c = Check::new(&rec.time_s);
+    c.period(rec.period_s);
+    for t in &rec.traces {
+        c.samples(&format!("the pressure at {}", t.name), &t.pressure_mmhg, pressure_floor, "mmHg");
+        c.samples(&format!("the velocity at {}", t.name), &t.velocity_cm_s, finite, "cm/s");
+        c.samples(&format!("the flow at {}", t.name), &t.flow_ml_s, finite, "ml/s");
+    }
+    c.samples("the venous pressure", &rec.venous_pressure_mmhg, pressure_floor, "mmHg");
+    blood_volume(&mut c, r.blood_volume_ml, r.volume_drift_ml, r.beats);
+    if ventricle_drives {
+        c.samples("the left-ventricular volume", &rec.lv_volume_ml, volume, "ml");
+        c.samples("the left-ventricular pressure", &rec.lv_pressure_mmhg, pressure_floor, "mmHg");
+        c.samples("the aortic valve flow", &rec.aortic_valve_flow_ml_s, finite, "ml/s");
+        ejection(&mut c, &rec.aortic_valve_flow_ml_s);
+    }
+    c.finding()
+}
+
+/// The tube law of node i over the step in progress (area at the new time level, with the wall's creep).
+#[inline]
+fn step_law(m: &Model, st: &super::memory::StepMemory, i: usize) -> super::tube_law::TubeLaw {
+    m.law[i].with_creep(st.creep_gain[i], st.creep_history[i])
+}
+
+/// A boundary that failed, with the time-n state of its end nodes in clinical units.
+fn boundary_failed(s: &State, boundary: String, nodes: &[usize]) -> SolverError {
+    let list = |f: &dyn Fn(usize) -> String| nodes.iter().map(|&i| f(i)).collect::<Vec<_>>().join(", ");
+    SolverError::BoundaryFailed {
+        boundary,
+        time_s: s.t,
+        state: format!(
+            "end-node pressures {} mmHg and velocities {} cm/s",
+            list(&|i| format!("{:.1}", dyn_cm2_to_mmhg(s.p[i]))),
+            list(&|i| format!("{:.1}", s.u[i]))
+        ),
+    }
+}
+
