@@ -27,8 +27,8 @@ use crate::lumped::baroreflex::BaroreflexParams;
 use crate::lumped::Circulation;
 use crate::network::{column_prefix, Network, RESERVED_COLUMN_PREFIXES};
 use crate::solver::{
-    BeatObserver, Friction, MemoryKind, Model, ParameterError, Parameters, Probe, Recording, RunResult,
-    SolverError, SolverOptions, Wall, PARAMETERS,
+    BeatObserver, Friction, MemoryKind, Model, ParameterError, Parameters, Probe, Recording, RunResult, SolverError,
+    SolverOptions, Wall, PARAMETERS,
 };
 use std::time::Instant;
 

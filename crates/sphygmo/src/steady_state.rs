@@ -171,15 +171,15 @@ mod tests {
         assert!(out.converged);
         assert_eq!(out.beats, 12);
         let mut s = Halving::new(None);
-        let out = run_to_steady_state(&mut s, &SteadyStateCriterion { min_beats: 1, max_beats: 4, tolerance: 1e-6 })
-            .unwrap();
+        let out =
+            run_to_steady_state(&mut s, &SteadyStateCriterion { min_beats: 1, max_beats: 4, tolerance: 1e-6 }).unwrap();
         assert!(!out.converged);
         assert_eq!(out.beats, 4);
         // The last beat run stays the current one.
         assert!((s.current[0] - 0.0625).abs() < 1e-15);
         let mut s = Halving::new(None);
-        let out = run_to_steady_state(&mut s, &SteadyStateCriterion { min_beats: 0, max_beats: 0, tolerance: 1.0 })
-            .unwrap();
+        let out =
+            run_to_steady_state(&mut s, &SteadyStateCriterion { min_beats: 0, max_beats: 0, tolerance: 1.0 }).unwrap();
         assert_eq!((out.converged, out.beats, s.beats), (false, 0, 0));
         assert!(out.last_change.is_infinite());
     }
@@ -187,13 +187,13 @@ mod tests {
     #[test]
     fn a_beat_after_a_jump_is_not_compared() {
         let mut s = Halving::new(Some(2));
-        let out = run_to_steady_state(&mut s, &SteadyStateCriterion { min_beats: 1, max_beats: 3, tolerance: 1.0 })
-            .unwrap();
+        let out =
+            run_to_steady_state(&mut s, &SteadyStateCriterion { min_beats: 1, max_beats: 3, tolerance: 1.0 }).unwrap();
         // Beat 2 converges already (change 1/8 < 1): the jump is never reached.
         assert_eq!(out.beats, 2);
         let mut s = Halving::new(Some(1));
-        let out = run_to_steady_state(&mut s, &SteadyStateCriterion { min_beats: 1, max_beats: 3, tolerance: 1.0 })
-            .unwrap();
+        let out =
+            run_to_steady_state(&mut s, &SteadyStateCriterion { min_beats: 1, max_beats: 3, tolerance: 1.0 }).unwrap();
         assert!(s.finished[1].1.is_infinite(), "{:?}", s.finished);
         assert_eq!(out.beats, 3);
     }

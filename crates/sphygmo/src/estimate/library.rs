@@ -33,8 +33,8 @@
 use super::space::{model_parameters, Axis, EstimationPoint, ParameterSpace, ScreeningCriteria};
 use crate::analysis::features::{periodic_features, FeatureOptions, Features};
 use crate::kernels::creep::CreepParameters;
-use crate::network::Network;
 use crate::lumped::Circulation;
+use crate::network::Network;
 use crate::solver::{Friction, MemoryKind, Model, Parameters, Probe, Solver, SolverOptions, Wall};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;

@@ -13,8 +13,8 @@ use super::inversion::{feature_values, invert, Estimate, InversionOptions, Surro
 use super::library::{run_point, LibraryPhysics, LibraryPoint};
 use super::space::{evaluate, Axis, EstimationPoint, Outcome, ParameterSpace, ScreeningCriteria};
 use crate::analysis::features::FeatureOptions;
-use crate::network::Network;
 use crate::lumped::LumpedOptions;
+use crate::network::Network;
 use crate::solver::Parameters;
 
 /// SplitMix64 (Steele, Lea and Flood 2014): a small, seeded, reproducible source of uniform numbers.

@@ -22,8 +22,8 @@
 //! The points run in parallel (rayon); each is independent and the results are collected in grid order, so the
 //! outcome does not depend on the number of threads.
 
-use crate::network::Network;
 use crate::lumped::{LumpedError, LumpedModel, LumpedOptions};
+use crate::network::Network;
 use crate::solver::{ParameterError, Parameters};
 use crate::units::{cgs_to_mmhg_per_ml, cgs_to_pru};
 use rayon::prelude::*;

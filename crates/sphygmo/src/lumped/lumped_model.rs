@@ -41,14 +41,14 @@
 //! starts where the previous one ended).
 
 use super::baroreflex::{Baroreflex, BaroreflexError, ReflexBaseline};
-use crate::solver::heart::{valve_jet_drive, ventricular_pressure};
 use super::lumped_loop;
+use crate::network::Network;
+use crate::solver::heart::{valve_jet_drive, ventricular_pressure};
 use crate::solver::model::{HeartModel, LoopModel, Model, SolverOptions};
 use crate::solver::parameters::Parameters;
-use crate::steady_state::{self, PeriodicSystem, SteadyStateCriterion};
 use crate::solver::state::LumpedState;
 use crate::solver::tube_law::TubeLaw;
-use crate::network::Network;
+use crate::steady_state::{self, PeriodicSystem, SteadyStateCriterion};
 use crate::units::{
     cgs_to_mmhg_per_ml, cgs_to_pru, dyn_cm2_to_mmhg, ml_s_to_l_min, mmhg_per_ml_to_cgs, mmhg_to_dyn_cm2,
 };

@@ -7,14 +7,16 @@
 //! Progress is reported to a [`BeatObserver`]; the solver itself never prints.
 //!
 //! One step (all explicit in the time-n state, then implicit where a boundary needs it), one function each:
-//! 1. Δt from the Courant condition (2.2.13) times the CFL factor, shortened to end exactly on a beat boundary
-//!    ([`Solver::plan_step`]);
-//! 2. the outgoing characteristic at every boundary node, from the time-n state (2.3.30)–(2.3.40);
-//! 3. MacCormack on every segment's interior nodes (2.2.11)–(2.2.13);
-//! 4. junctions (2.3.1)–(2.3.13), terminals (2.3.22)–(2.3.43) and the heart (2.3.14)–(2.3.21) solved at the new
-//!    time level, then the new level committed (with the memory terms);
-//! 5. the lumped loop (2.4.1)–(2.4.8) advanced, every `loop_interval_steps`, with the averaged exchange flows;
-//! 6. a check for divergence (NaN, non-positive area, pressure outside −50…400 mmHg, supercritical flow, Courant
+//! 1. `plan_step`: Δt from the Courant condition (2.2.13) times the CFL factor, shortened to end exactly on a beat
+//!    boundary (`begin_step` then prepares the memory terms for it and refills the reduced model's ventricle);
+//! 2. `outgoing_characteristics`: the outgoing characteristic at every boundary node, from the time-n state
+//!    (2.3.30)–(2.3.40);
+//! 3. `advance_interior`: MacCormack on every segment's interior nodes (2.2.11)–(2.2.13);
+//! 4. `solve_boundaries`: junctions (2.3.1)–(2.3.13), terminals (2.3.22)–(2.3.43) and the heart (2.3.14)–(2.3.21)
+//!    at the new time level; `commit` makes it the state and commits the memory terms;
+//! 5. `advance_loop`: the lumped loop (2.4.1)–(2.4.8) advanced, every `loop_interval_steps`, with the averaged
+//!    exchange flows ([`Coupling`]);
+//! 6. `check`: divergence (NaN, non-positive area, pressure outside −50…400 mmHg, supercritical flow, Courant
 //!    number above 1).
 
 use super::characteristic::{self, End, HalfCell};
@@ -598,7 +600,6 @@ impl Solver {
         (p, u, u * a)
     }
 
-
     /// Run one whole beat from a beat boundary, recorded by `recorder`.
     fn run_beat(&mut self, recorder: &mut Recorder) -> Result<(), SolverError> {
         recorder.begin_beat(self);
@@ -745,4 +746,3 @@ fn boundary_failed(s: &State, boundary: String, nodes: &[usize]) -> SolverError 
         ),
     }
 }
-

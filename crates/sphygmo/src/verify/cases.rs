@@ -6,9 +6,7 @@ use crate::network::{
     standard_case, standard_case_description, Daughter, InletDescription, InletKind, Junction, Network,
     NetworkDescription, Segment, Site, Terminal,
 };
-use crate::solver::{
-    Friction, Model, Parameters, PeriodicWaveform, Probe, Solver, SolverError, SolverOptions, Wall,
-};
+use crate::solver::{Friction, Model, Parameters, PeriodicWaveform, Probe, Solver, SolverError, SolverOptions, Wall};
 use crate::units::{mmhg_to_dyn_cm2, DYN_CM2_PER_MMHG};
 use num_complex::Complex64;
 

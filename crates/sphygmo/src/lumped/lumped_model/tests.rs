@@ -2,8 +2,8 @@
 //! convergence, agreement with the distributed model, and the baroreflex's response to a fall in resistance.
 
 use super::*;
-use crate::network::standard_case;
 use crate::lumped::baroreflex::BaroreflexParams;
+use crate::network::standard_case;
 
 fn nominal() -> (Network, Parameters) {
     let net = standard_case();
