@@ -12,7 +12,7 @@
 //!   stepped in time;
 //! - [`lumped`]: the zero-dimensional models: the venous and pulmonary loop, the whole circulation in 0-D (the
 //!   screening model), the baroreflex;
-//! - [`steady_state`]: the periodic-steady-state driver both the 1-D and the 0-D models run their beats with;
+//! - `steady_state`: the periodic-steady-state driver both the 1-D and the 0-D models run their beats with;
 //! - [`analysis`]: what a physiologist reads off waveforms and runs: beats, pulse features, input impedance, wave
 //!   separation, pulse wave velocity, the hemodynamic summary of a run;
 //! - [`estimate`]: the estimation scheme of Chapter 4: the physiological parameter space and its screening;
@@ -67,10 +67,11 @@ pub mod lumped;
 pub mod network;
 pub mod simulation;
 pub mod solver;
-pub mod steady_state;
+pub(crate) mod steady_state;
 pub mod units;
 pub mod verify;
 
+pub use kernels::creep::CreepParameters;
 pub use network::{Network, NetworkError};
 pub use simulation::{ConfigError, RunSummary, Simulation, SimulationBuilder, SimulationResult};
 pub use solver::{

@@ -6,7 +6,7 @@
 //!   (contraction Kc = 1, Pedley C = 0, entry lengths 0: the junction then conserves mass and total pressure, which is
 //!   openBF's junction condition); a node that is the `tn` of two vessels (an anastomosis) is refused;
 //! - the vessel whose `sn` is no vessel's `tn` is the root, fed by the inlet file's flow (`inlet_file`, or openBF's
-//!   default `<project_name>_inlet.dat`; two columns t [s], Q [m³/s]; the period is the last time, as openBF takes
+//!   default `<project_name>_inlet.dat`; two columns t (s), Q [m³/s]; the period is the last time, as openBF takes
 //!   it, and the last sample, at t = period, is the first of the next cycle);
 //! - each vessel uses the Laplace tube law P = Pext + β(√A − √A0), β = (4/3)√π E h0/A0, with h0 given or openBF's
 //!   empirical thickness h0 = R0(a·e^{bR0} + c·e^{dR0}) at each node's radius ([`ThicknessLaw::Openbf`]); the
@@ -25,7 +25,7 @@
 //!   choose openBF's outputs and have no effect on the physics.
 //!
 //! Differences that stay: sphygmo's numerical scheme is MacCormack (openBF's MUSCL finite volumes), and its
-//! Kelvin–Voigt step solves the stated Γ (see [`crate::solver::kelvin_voigt`]). A key this import cannot honour is an error
+//! Kelvin–Voigt step solves the stated Γ (see `crate::solver::kelvin_voigt`). A key this import cannot honour is an error
 //! naming it: unequal `Pext`, `Pout`, `gamma_profile` or `visco-elastic` between vessels, unknown keys.
 //!
 //! Every number is checked against the description's range ([`crate::network::limits`]) converted to SI, so that
@@ -34,7 +34,7 @@
 //!
 //! `visco-elastic: true` (on every vessel) becomes the Kelvin–Voigt wall (`wall = "kelvin-voigt"`) with openBF's
 //! Γ = b1/(2R0) + b0; sphygmo takes the stated law's viscous term by Crank–Nicolson, while openBF's discrete step
-//! amounts to twice that Γ ([`crate::solver::kelvin_voigt`]).
+//! amounts to twice that Γ (`crate::solver::kelvin_voigt`).
 
 use crate::network::limits::{self, Limit};
 use crate::network::{
@@ -285,7 +285,7 @@ pub fn inlet_file_name(yaml: &str) -> Result<String, ImportError> {
     Ok(config.inlet_file.unwrap_or_else(|| format!("{}_inlet.dat", config.project_name)))
 }
 
-/// Parse an inlet file: two whitespace-separated columns, t [s] and Q [m³/s]; `#` starts a comment.
+/// Parse an inlet file: two whitespace-separated columns, t (s) and Q [m³/s]; `#` starts a comment.
 pub fn parse_inlet(text: &str) -> Result<Vec<(f64, f64)>, ImportError> {
     let mut rows = Vec::new();
     for (k, line) in text.lines().enumerate() {

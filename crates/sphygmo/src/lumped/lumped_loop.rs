@@ -13,7 +13,7 @@
 //! ventricle: ~1 ms) is met by sub-steps.
 //!
 //! The baroreflex's venous limb (2.5.5) moves the venous zero-pressure volume by
-//! [`LoopModel::venous_unstressed_change`]: the venous compartment keeps its volume, measured above the *nominal*
+//! `LoopModel::venous_unstressed_change`: the venous compartment keeps its volume, measured above the *nominal*
 //! zero-pressure volume, and its pressure is (V_v − ΔV0)/C_v, so no blood is created or destroyed.
 //!
 //! [`initial_state`] is the starting point both the distributed driver and the lumped model use: venous pressure

@@ -2,7 +2,7 @@
 //! parameter model contained within networks.c"), and a test bed for the baroreflex (Section 2.5).
 //!
 //! It shares with the distributed model everything that is not the arterial tree, through the same code:
-//! - the left ventricle (2.3.21), `heart::ventricular_pressure` with the activation E*(t) of [`HeartModel`], the σ
+//! - the left ventricle (2.3.21), `heart::ventricular_pressure` with the activation E*(t) of `HeartModel`, the σ
 //!   term acting during ejection only;
 //! - the aortic valve: the same unsteady-Bernoulli jet (2.3.15), `heart::valve_jet_drive`, with a = 3 root radii
 //!   and U = Q/A(P_a); it opens when the isovolumic ventricular pressure exceeds the arterial pressure and closes
@@ -33,7 +33,7 @@
 //! the RK4 sub-step), not at the next step boundary: otherwise the beat map jumps by a step whenever the opening
 //! instant crosses a step boundary, and some parameter sets hop between two states forever instead of settling.
 //!
-//! The steady state is found by the driver the distributed model uses, [`crate::steady_state`]: the RMS change of
+//! The steady state is found by the driver the distributed model uses, `crate::steady_state`: the RMS change of
 //! the aortic root pressure between consecutive beats (sampled at every step end), as a fraction of pulse
 //! pressure, below a tolerance. In the reduced circulation the only state a beat carries to the next is the
 //! arterial volume, so the beat map is a scalar function and its fixed point is found by secant steps between beats
@@ -161,7 +161,7 @@ pub struct BeatSummary {
 }
 
 impl BeatSummary {
-    /// What, if anything, makes this beat physically impossible (see [`crate::solver::plausibility`]): a non-finite
+    /// What, if anything, makes this beat physically impossible (see `crate::solver::plausibility`): a non-finite
     /// value, a mean or peak pressure outside −50…400 mmHg, a ventricle ejecting less than 1 ml. `None` if
     /// plausible. For the beats of a transient, which no steady-state check covers.
     pub fn implausibility(&self) -> Option<String> {
@@ -217,7 +217,7 @@ pub struct LumpedResult {
 }
 
 impl LumpedResult {
-    /// What, if anything, makes this steady state physically impossible (see [`crate::solver::plausibility`]): a
+    /// What, if anything, makes this steady state physically impossible (see `crate::solver::plausibility`): a
     /// negative ventricular volume, pressures below the floor, a ventricle that never ejects, blood created or
     /// destroyed. `None` if plausible. (Not checked inside [`LumpedModel::run_to_steady_state`]: the screening of
     /// the parameter space runs it at thousands of points and discards implausible ones by their pressure and
@@ -629,7 +629,7 @@ impl LumpedModel {
     }
 
     /// Run whole beats from the initial state until the periodic steady state (or `max_beats`), by the driver the
-    /// distributed model uses ([`steady_state::run_to_steady_state`]).
+    /// distributed model uses (`steady_state::run_to_steady_state`).
     pub fn run_to_steady_state(&mut self, opts: &LumpedOptions) -> Result<LumpedResult, LumpedError> {
         Self::check_options(opts)?;
         self.reset(opts.initial_pressure_mmhg);

@@ -7,9 +7,9 @@
 //! - [`baroreflex`]: the baroreceptor reflex of Section 2.5 (Table 2.1) as a per-beat state machine any driver can
 //!   feed, the distributed one or the lumped one.
 //!
-//! They share the heart with the one-dimensional solver ([`crate::solver::heart`], the time-varying elastance
-//! (2.3.14)–(2.3.21), and its constants in [`crate::solver::model`]); the periodic steady state is found by the
-//! driver both use, [`crate::steady_state`]. Units: CGS inside; results in clinical units.
+//! They share the heart with the one-dimensional solver (`crate::solver::heart`, the time-varying elastance
+//! (2.3.14)–(2.3.21), and its constants in `crate::solver::model`); the periodic steady state is found by the
+//! driver both use, `crate::steady_state`. Units: CGS inside; results in clinical units.
 
 pub mod baroreflex;
 pub mod lumped_loop;

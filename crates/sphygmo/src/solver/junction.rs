@@ -61,17 +61,6 @@ pub struct BranchEnd {
     pub p: f64,
 }
 
-/// Residual of mass conservation over the control volume at the solution (cm³/s), for tests and diagnostics.
-pub fn continuity_residual(j: &JunctionModel, ends: &[BranchEnd], old_a: &[f64], cells: &[HalfCell], dt: f64) -> f64 {
-    let mut r = 0.0;
-    for (k, (b, e)) in j.branches.iter().zip(ends).enumerate() {
-        r += b.count * b.x * (e.a - old_a[k]) / dt;
-        let q = cells[k].face_flux(e.a, dt);
-        r += if k == 0 { -q } else { b.count * q };
-    }
-    r
-}
-
 /// The pressure scale (dyn/cm², 1 mmHg) below which the boundary Newton iterations' relative step tolerance stops
 /// shrinking. Above it (every physiological state) the tolerance is relative to the pressure, as before.
 pub(crate) const PRESSURE_TOLERANCE_FLOOR: f64 = crate::units::DYN_CM2_PER_MMHG;

@@ -51,7 +51,7 @@ pub enum Wall {
     Viscoelastic(CreepParameters),
     /// A Kelvin–Voigt wall, P = Pe(A) + (Γ/(A0√A))·∂A/∂t with Γ = b1/(2r0) + b0 (openBF's `visco-elastic`; CGS:
     /// b0 in dyn·s/cm, b1 in dyn·s). Linearized, its term in the momentum equation is ν ∂²Q/∂x² with
-    /// ν = Γ/(ρ√A0), taken by a Crank–Nicolson step on Q after each hyperbolic step ([`super::kelvin_voigt`]).
+    /// ν = Γ/(ρ√A0), taken by a Crank–Nicolson step on Q after each hyperbolic step (`super::kelvin_voigt`).
     KelvinVoigt { b0: f64, b1: f64 },
 }
 

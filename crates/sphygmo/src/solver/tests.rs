@@ -13,14 +13,28 @@ pub(crate) fn standard_simulation(options: SolverOptions) -> Solver {
 }
 
 fn site_probes(net: &Network) -> Vec<Probe> {
-    net.description()
-        .sites
-        .iter()
-        .map(|s| {
-            let (seg, pos) = net.site_location(&s.name).unwrap();
-            Probe { name: s.name.clone(), segment: seg, position: pos }
-        })
-        .collect()
+    net.site_probes()
+}
+
+/// The standard case run once to its periodic steady state (default options, every site recorded), shared by the
+/// tests that read it: one run instead of four. The solution does not depend on which probes record it.
+pub(crate) struct StandardRun {
+    pub result: RunResult,
+    pub hemodynamics: crate::analysis::hemodynamics::Hemodynamics,
+    /// The cardiac period (s).
+    pub period_s: f64,
+}
+
+pub(crate) fn standard_steady_state() -> &'static StandardRun {
+    static RUN: std::sync::OnceLock<StandardRun> = std::sync::OnceLock::new();
+    RUN.get_or_init(|| {
+        let net = standard_case();
+        let mut sim = standard_simulation(SolverOptions::default());
+        let result = sim.run(&site_probes(&net), &mut ()).expect("the standard case runs");
+        let period_s = sim.model().heart.period;
+        let hemodynamics = crate::analysis::hemodynamics::summarize(&result.recording, period_s);
+        StandardRun { result, hemodynamics, period_s }
+    })
 }
 
 /// `tubes` as (length cm, area cm², wave speed cm/s), nearly inviscid, leaves ending in Rs = `rs_over_z0`·Z0.
@@ -157,7 +171,9 @@ fn prescribed_inflow_without_a_loop_conserves_volume() {
     assert!(sim.drained_volume() > 1.0, "blood drained: {}", sim.drained_volume());
 }
 
+/// Slow tier (about 30 s): `sphygmo verify` runs the same suite; `.ci/run` runs this once with `--ignored`.
 #[test]
+#[ignore = "slow tier: run by .ci/run (cargo test -p sphygmo --lib -- --ignored)"]
 fn every_verification_case_passes() {
     let failed: Vec<String> = crate::verify::run_all()
         .into_iter()
@@ -204,11 +220,8 @@ fn lumped_loop_exchanges_exactly_what_it_is_given() {
 
 #[test]
 fn standard_case_is_physiological_and_conserves_blood() {
-    let net = standard_case();
-    let mut sim = standard_simulation(SolverOptions::default());
-    let r = sim.run(&site_probes(&net), &mut ()).unwrap();
+    let StandardRun { result: r, hemodynamics: h, .. } = standard_steady_state();
     assert!(r.converged, "no steady state after {} beats (change {})", r.beats, r.last_change);
-    let h = crate::analysis::hemodynamics::summarize(&r.recording, sim.model().heart.period);
     for site in ["brachial", "radial"] {
         let s = &h.sites.iter().find(|(n, _)| n == site).unwrap().1;
         assert!((100.0..=150.0).contains(&s.systolic_mmhg), "{site} systolic {}", s.systolic_mmhg);
@@ -339,10 +352,8 @@ fn reduced_model_matches_the_full_model_given_its_filling() {
     // both absent from the reduced model.
     let net = standard_case();
     let probes = site_probes(&net);
-    let mut full = standard_simulation(SolverOptions::default());
-    let rf = full.run(&probes, &mut ()).unwrap();
-    let period = full.model().heart.period;
-    let hf = crate::analysis::hemodynamics::summarize(&rf.recording, period);
+    let StandardRun { hemodynamics: hf, period_s: period, .. } = standard_steady_state();
+    let period = *period;
     let mut params = Parameters::nominal(&net);
     params.set("pv", hf.mean_venous_pressure_mmhg).unwrap();
     let options = SolverOptions { circulation: Circulation::Reduced { edv_ml: hf.lv_edv_ml }, ..Default::default() };
@@ -363,7 +374,9 @@ fn reduced_model_matches_the_full_model_given_its_filling() {
     }
 }
 
+/// Slow tier (about 35 s: two runs of eight beats); `.ci/run` runs it once with `--ignored`.
 #[test]
+#[ignore = "slow tier: run by .ci/run (cargo test -p sphygmo --lib -- --ignored)"]
 fn baroreflex_defends_pressure_in_the_distributed_model() {
     // Peripheral resistance lowered by 30 %: with the reflex closed on the carotid site (set point 100 mmHg) the
     // heart speeds up and the mean pressure falls less than without it. (Timing and each limb's delay are tested
@@ -396,4 +409,55 @@ fn baroreflex_defends_pressure_in_the_distributed_model() {
     );
     assert!(map(&closed) > map(&open) + 3.0, "MAP {} with the reflex, {} without", map(&closed), map(&open));
     assert!(map(&closed) < 100.0, "the reflex only partly restores pressure: {}", map(&closed));
+}
+
+/// The analysis a physiologist reads off the standard case, against the thesis's Section 3.2.3 (Figures 3.23–3.25:
+/// the input impedance falls from the peripheral resistance at 0 Hz to a minimum between 2 and 6 Hz, with a
+/// negative phase at the lowest harmonics) and Section 3.2.2 (wave separation, Figures 3.21–3.22).
+#[test]
+fn input_impedance_and_wave_separation_at_the_aortic_root() {
+    let StandardRun { result: r, hemodynamics: h, .. } = standard_steady_state();
+    assert!(r.converged);
+    let rec = &r.recording;
+    let root = rec.trace("aortic root").unwrap();
+    let (p, q) = (&root.pressure_mmhg, &root.flow_ml_s);
+    let dt = rec.time_s[1] - rec.time_s[0];
+    // Three copies of the periodic beat, analysed over whole beats.
+    let tile = |x: &[f64]| -> Vec<f64> { x.iter().chain(x).chain(x).copied().collect() };
+    let (p3, q3) = (tile(p), tile(q));
+    let spectrum = crate::analysis::impedance::input_impedance(&p3, &q3, dt, 3, 10).unwrap();
+    let site = &h.sites.iter().find(|(n, _)| n == "aortic root").unwrap().1;
+    let z0 = spectrum.harmonics[0].modulus;
+    let expected = site.mean_mmhg / site.mean_flow_ml_s;
+    assert!((z0 / expected - 1.0).abs() < 0.02, "Z(0) = {z0:.4} PRU, mean P / mean Q = {expected:.4} PRU");
+    // The minimum of |Z| over the harmonics lies between 2 and 6 Hz, well below Z(0).
+    let min = spectrum.harmonics[1..].iter().min_by(|a, b| a.modulus.total_cmp(&b.modulus)).unwrap();
+    assert!((2.0..=6.0).contains(&min.frequency_hz), "minimum |Z| at {:.2} Hz", min.frequency_hz);
+    assert!(min.modulus < 0.2 * z0, "minimum |Z| {:.4} against Z(0) {z0:.4} PRU", min.modulus);
+    // Negative phase below about 2 Hz (the first harmonic, 1.2 Hz).
+    let first = &spectrum.harmonics[1];
+    assert!(
+        first.frequency_hz < 2.0 && first.phase_rad < 0.0,
+        "phase {:.1}° at {:.2} Hz",
+        first.phase_rad.to_degrees(),
+        first.frequency_hz
+    );
+    // Wave separation: forward and backward waves add up to the measured ones, and a backward (reflected) wave
+    // of a physiological size returns.
+    let sep =
+        crate::analysis::separation::separate(&p3, &q3, dt, &crate::analysis::separation::SeparationOptions::default())
+            .unwrap();
+    for k in 0..p3.len() {
+        assert!((sep.p_forward[k] + sep.p_backward[k] - p3[k]).abs() < 1e-9);
+    }
+    assert!((0.1..=0.9).contains(&sep.reflection_magnitude), "reflection magnitude {}", sep.reflection_magnitude);
+    eprintln!(
+        "Z(0) {z0:.4} PRU, min |Z| {:.4} PRU at {:.2} Hz, phase at {:.2} Hz {:.1}°, Z0 {:.4} PRU, Γ {:.3}",
+        min.modulus,
+        min.frequency_hz,
+        first.frequency_hz,
+        first.phase_rad.to_degrees(),
+        sep.z0,
+        sep.reflection_magnitude
+    );
 }

@@ -67,7 +67,7 @@ pub fn radial_compliance_mm_per_kpa(c: &Cycle) -> Option<f64> {
     (sxx > 0.0).then(|| sxy / sxx)
 }
 
-/// The circular shift s (samples, |s| ≤ 200) for which x[(i − s) mod n] best matches r[i] in RMS.
+/// The circular shift s (samples, |s| ≤ 200) for which x[(i − s) mod n] best matches r(i) in RMS.
 pub fn best_shift(x: &[f64], r: &[f64]) -> isize {
     let n = x.len().min(r.len());
     let rms = |s: isize| -> f64 {

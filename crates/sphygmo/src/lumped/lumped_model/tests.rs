@@ -107,11 +107,11 @@ fn lumped_matches_the_distributed_standard_case() {
     let (net, params) = nominal();
     let lumped = LumpedModel::new(&net, &params).unwrap().run_to_steady_state(&LumpedOptions::default()).unwrap();
     assert!(lumped.converged);
-    let mut sim = crate::solver::tests::standard_simulation(SolverOptions::default());
-    let root = crate::solver::Probe { name: "root".into(), segment: sim.model().heart.segment, position: 0.0 };
-    let run = sim.run(&[root], &mut ()).unwrap();
-    assert!(run.converged);
-    let h = crate::analysis::hemodynamics::summarize(&run.recording, sim.model().heart.period);
+    // The distributed model's own steady state, shared with the solver's tests; its first site is the aortic root.
+    let standard = crate::solver::tests::standard_steady_state();
+    assert!(standard.result.converged);
+    let h = &standard.hemodynamics;
+    assert_eq!(h.sites[0].0, "aortic root");
     let map_d = h.sites[0].1.mean_mmhg;
     let (map_l, co_l, co_d) = (lumped.summary.map_mmhg, lumped.summary.cardiac_output_l_min, h.cardiac_output_l_min);
     eprintln!(
