@@ -6,9 +6,8 @@ use crate::plot::{line_plot, Panel, Series};
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use sphygmo::analysis::beats::BeatOptions;
 use sphygmo::analysis::hemodynamics::{summarize, Hemodynamics};
-use sphygmo::analysis::pwv::foot_to_foot_delay;
+use sphygmo::analysis::pwv::{path_delays, PathDelay};
 use sphygmo::estimate::space::{set_estimation_parameter, Axis};
 use sphygmo::kernels::creep::CreepParameters;
 use sphygmo::network::Network;
@@ -285,7 +284,13 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode> {
 
     print!("{}", human_summary(&net, &result, &hemo, wall));
     let delays = path_delays(&net, &path, &path_traces, &result.recording.time_s);
-    if let Some((seg, measured, predicted, distance)) = delays.last() {
+    if let Some(PathDelay {
+        segment_id: seg,
+        measured_s: measured,
+        linear_theory_s: predicted,
+        distance_cm: distance,
+    }) = delays.last()
+    {
         println!(
             "foot-to-foot delay root → segment {seg} ({distance:.1} cm): {:.1} ms; linear theory ∫dx/c0 {:.1} ms \
              (pulse wave velocity {:.2} m/s, mean c0 {:.2} m/s)",
@@ -353,31 +358,6 @@ fn report_not_converged(r: &RunResult, tolerance: f64) {
         100.0 * r.last_change,
         100.0 * tolerance
     );
-}
-
-/// Foot-to-foot delay from the root to each later segment on the main path: (segment id, measured s, ∫dx/c0 s,
-/// distance cm). The recorded beat is periodic, so it is repeated three times for the foot detector.
-fn path_delays(
-    net: &Network,
-    path: &[usize],
-    traces: &[sphygmo::solver::Trace],
-    t: &[f64],
-) -> Vec<(u32, f64, f64, f64)> {
-    if t.len() < 2 {
-        return Vec::new();
-    }
-    let dt = t[1] - t[0];
-    let tile = |x: &[f64]| -> Vec<f64> { x.iter().chain(x).chain(x).copied().collect() };
-    let root = tile(&traces[0].pressure_mmhg);
-    let distances = net.path_distances(path);
-    let mut out = Vec::new();
-    for (k, &s) in path.iter().enumerate().skip(1) {
-        let distal = tile(&traces[k].pressure_mmhg);
-        if let Ok(transit) = foot_to_foot_delay(&root, &distal, dt, &BeatOptions::default()) {
-            out.push((net.segments()[s].id, transit.mean_s, distances[k].1, distances[k].0));
-        }
-    }
-    out
 }
 
 /// Draw the run's plots into `dir`; returns the files written.

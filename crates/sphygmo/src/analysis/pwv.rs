@@ -108,6 +108,50 @@ pub fn pulse_wave_velocity(
     Ok(PulseWaveVelocity { velocity, transit })
 }
 
+/// The foot-to-foot delay from a network's root to one later segment of a path, beside linear theory.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PathDelay {
+    pub segment_id: u32,
+    /// Measured foot-to-foot delay (s).
+    pub measured_s: f64,
+    /// ∫dx/c0 along the path (s).
+    pub linear_theory_s: f64,
+    /// Path length from the root (cm).
+    pub distance_cm: f64,
+}
+
+/// Foot-to-foot delays from the root to each later segment of `path` (segment indices from the root, as
+/// [`Network::main_path`](crate::network::Network::main_path) gives), from one periodic beat recorded at each
+/// segment's proximal end (`traces[k]` for `path[k]`) at times `t` (s). The beat is repeated three times for the foot
+/// detector; a segment whose foot cannot be found is left out.
+pub fn path_delays(
+    network: &crate::network::Network,
+    path: &[usize],
+    traces: &[crate::solver::Trace],
+    t: &[f64],
+) -> Vec<PathDelay> {
+    if t.len() < 2 || traces.len() < path.len() {
+        return Vec::new();
+    }
+    let dt = t[1] - t[0];
+    let tile = |x: &[f64]| -> Vec<f64> { x.iter().chain(x).chain(x).copied().collect() };
+    let root = tile(&traces[0].pressure_mmhg);
+    let distances = network.path_distances(path);
+    let mut out = Vec::new();
+    for (k, &s) in path.iter().enumerate().skip(1) {
+        let distal = tile(&traces[k].pressure_mmhg);
+        if let Ok(transit) = foot_to_foot_delay(&root, &distal, dt, &BeatOptions::default()) {
+            out.push(PathDelay {
+                segment_id: network.segments()[s].id,
+                measured_s: transit.mean_s,
+                linear_theory_s: distances[k].1,
+                distance_cm: distances[k].0,
+            });
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
