@@ -109,19 +109,19 @@ pub enum StoreError {
     Header {
         path: PathBuf,
         #[source]
-        source: LibraryError,
+        source: Box<LibraryError>,
     },
     #[error("library {}", dir.display())]
     Library {
         dir: PathBuf,
         #[source]
-        source: LibraryError,
+        source: Box<LibraryError>,
     },
     #[error("cannot resume {}: use another folder, or the same options", dir.display())]
     Incompatible {
         dir: PathBuf,
         #[source]
-        source: LibraryError,
+        source: Box<LibraryError>,
     },
     #[error(
         "another library build is writing into {} ({holder}; lock file {}): wait for it to finish, or build into \
@@ -155,7 +155,7 @@ pub enum StoreError {
         dir: PathBuf,
         first: PathBuf,
         #[source]
-        source: LibraryError,
+        source: Box<LibraryError>,
     },
     #[error(
         "cannot merge: {} and {} both hold grid point {index} (the same shard twice, or overlapping shards)",
@@ -209,7 +209,7 @@ fn read_header(dir: &Path) -> Result<LibraryHeader, StoreError> {
     };
     let header: LibraryHeader =
         serde_json::from_slice(&bytes).map_err(|source| StoreError::CorruptHeader { path: path.clone(), source })?;
-    header.check_format().map_err(|source| StoreError::Header { path, source })?;
+    header.check_format().map_err(|source| StoreError::Header { path, source: Box::new(source) })?;
     Ok(header)
 }
 
@@ -227,7 +227,7 @@ fn read_folder(dir: &Path) -> Result<Folder, StoreError> {
         }
     }
     let library = Library::from_run_files(header, files.clone())
-        .map_err(|source| StoreError::Library { dir: dir.to_path_buf(), source })?;
+        .map_err(|source| StoreError::Library { dir: dir.to_path_buf(), source: Box::new(source) })?;
     files.retain(|(index, _)| library.runs.iter().any(|r| r.index == *index));
     Ok(Folder { library, files })
 }
@@ -360,7 +360,9 @@ impl LockedDir {
         // named by read_header).
         if header_path.exists() {
             let existing = read_header(&dir)?;
-            existing.compatible(&header).map_err(|source| StoreError::Incompatible { dir: dir.clone(), source })?;
+            existing
+                .compatible(&header)
+                .map_err(|source| StoreError::Incompatible { dir: dir.clone(), source: Box::new(source) })?;
         } else {
             write_atomic(&header_path, header_text(&header)?.as_bytes())?;
         }
@@ -505,7 +507,7 @@ pub fn merge_with_warnings(out: &Path, shards: &[PathBuf]) -> Result<(Library, V
         whole.compatible(&h.with_shard(None)).map_err(|source| StoreError::MergeMismatch {
             dir: dir.clone(),
             first: first_dir.clone(),
-            source,
+            source: Box::new(source),
         })?;
         for (position, p) in whole.points.iter().enumerate() {
             if !h.holds(position) {
@@ -549,7 +551,7 @@ pub fn merge_with_warnings(out: &Path, shards: &[PathBuf]) -> Result<(Library, V
         let header_path = staging.join(HEADER_FILE);
         std::fs::write(&header_path, header_text(&whole)?).map_err(io("write", &header_path))?;
         let library = Library::from_run_files(whole.clone(), files.clone())
-            .map_err(|source| StoreError::Library { dir: out.to_path_buf(), source })?;
+            .map_err(|source| StoreError::Library { dir: out.to_path_buf(), source: Box::new(source) })?;
         let fingerprint = table::runs_fingerprint(files.iter().map(|(i, b)| (*i, b.as_slice())));
         table::write_table(&staging.join(TABLE_FILE), &library, &fingerprint)?;
         if out.exists() {

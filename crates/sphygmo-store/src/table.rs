@@ -14,9 +14,11 @@
 //! not read: no notch, or `features_error` says why); `features_error` (string); `failure` (string);
 //! `sample_interval_s` (float64); `pressure_mmhg` (list of float64: the steady beat from the start of systole).
 //!
-//! **Key-value metadata**: `sphygmo_library_header`, the header ([`LibraryHeader`], compact JSON; `library.json`
-//! stays the folder's header), and `sphygmo_library_runs`, a fingerprint of the run files the table was made from,
-//! by which [`crate::table_status`] tells whether the table is current. Uncompressed (no codec is built in).
+//! **Key-value metadata** (in the file's metadata and in the Arrow schema's, so `pyarrow.parquet.read_table(..)
+//! .schema.metadata` has them): `sphygmo_library_header`, the header ([`LibraryHeader`], compact JSON;
+//! `library.json` stays the folder's header), and `sphygmo_library_runs`, a fingerprint of the run files the table
+//! was made from, by which [`crate::table_status`] tells whether the table is current. One row group, uncompressed
+//! (no codec is built in, to keep the build small).
 
 use crate::StoreError;
 use arrow_array::builder::{BooleanBuilder, Float64Builder, Int64Builder, ListBuilder, StringBuilder};
@@ -26,9 +28,11 @@ use parquet::arrow::ArrowWriter;
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 use parquet::file::reader::{FileReader, SerializedFileReader};
+use parquet::schema::types::ColumnPath;
 use sphygmo::estimate::inversion::Feature;
 use sphygmo::estimate::library::{fnv1a64, Library, LibraryHeader, RunOutcome};
 use sphygmo::units::cgs_to_mmhg_per_ml;
+use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -50,8 +54,11 @@ pub fn runs_fingerprint<'a>(files: impl IntoIterator<Item = (usize, &'a [u8])>) 
     format!("fnv1a64:{:016x}", fnv1a64(&all))
 }
 
-/// The library's runs as one record batch (see the module's notes).
-pub fn record_batch(library: &Library) -> Result<RecordBatch, arrow_schema::ArrowError> {
+/// The library's runs as one record batch (see the module's notes), with `metadata` as its schema's metadata.
+pub fn record_batch(
+    library: &Library,
+    metadata: HashMap<String, String>,
+) -> Result<RecordBatch, arrow_schema::ArrowError> {
     let mut point = Int64Builder::new();
     let mut params: Vec<Float64Builder> = (0..7).map(|_| Float64Builder::new()).collect();
     let mut converged = BooleanBuilder::new();
@@ -134,7 +141,8 @@ pub fn record_batch(library: &Library) -> Result<RecordBatch, arrow_schema::Arro
             .iter()
             .map(|(name, a, nullable)| Field::new(*name, a.data_type().clone(), *nullable))
             .collect::<Vec<_>>(),
-    );
+    )
+    .with_metadata(metadata);
     RecordBatch::try_new(Arc::new(schema), columns.into_iter().map(|(_, a, _)| a).collect())
 }
 
@@ -146,13 +154,17 @@ pub const PARAMETER_COLUMNS: [&str; 7] =
 /// files' `fingerprint` in its metadata.
 pub(crate) fn write_table(path: &Path, library: &Library, fingerprint: &str) -> Result<(), StoreError> {
     let fail = |reason: String| StoreError::Table { path: path.to_path_buf(), reason };
-    let batch = record_batch(library).map_err(|e| fail(e.to_string()))?;
     let header = serde_json::to_string(&library.header).map_err(|e| fail(e.to_string()))?;
+    let keys = [(HEADER_KEY.to_string(), header), (RUNS_KEY.to_string(), fingerprint.to_string())];
+    // In the Arrow schema too, where pyarrow's `table.schema.metadata` and polars look.
+    let batch = record_batch(library, keys.iter().cloned().collect()).map_err(|e| fail(e.to_string()))?;
     let props = WriterProperties::builder()
-        .set_key_value_metadata(Some(vec![
-            KeyValue::new(HEADER_KEY.to_string(), header),
-            KeyValue::new(RUNS_KEY.to_string(), fingerprint.to_string()),
-        ]))
+        .set_key_value_metadata(Some(keys.into_iter().map(|(k, v)| KeyValue::new(k, v)).collect()))
+        // The beats' samples are nearly all distinct: a dictionary only adds to them.
+        .set_column_dictionary_enabled(
+            ColumnPath::from(vec!["pressure_mmhg".into(), "list".into(), "item".into()]),
+            false,
+        )
         .build();
     let temp = crate::atomic::temp_sibling(path);
     let written = (|| -> Result<(), StoreError> {

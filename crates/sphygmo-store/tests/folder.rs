@@ -45,7 +45,7 @@ fn header(n: usize) -> LibraryHeader {
 /// a beat of `7 + k` samples, one of them without a notch and one site's features unreadable at odd points.
 fn run(h: &LibraryHeader, p: LibraryPoint) -> LibraryRun {
     let k = p.index as f64;
-    let outcome = if p.index % 5 == 0 {
+    let outcome = if p.index.is_multiple_of(5) {
         RunOutcome::Failed { reason: format!("diverged at point {}", p.index) }
     } else {
         let site = |name: &str, shift: f64, notch: Option<f64>| SiteBeat {
@@ -67,7 +67,7 @@ fn run(h: &LibraryHeader, p: LibraryPoint) -> LibraryRun {
             radial.features = Err("no upstroke".into());
         }
         RunOutcome::Ran {
-            converged: p.index % 7 != 0,
+            converged: !p.index.is_multiple_of(7),
             beats: 9,
             last_change: 1e-3,
             period_s: 0.8,
@@ -125,9 +125,11 @@ fn a_build_writes_its_runs_and_a_table_whose_values_are_the_runs() {
     let kv = builder.metadata().file_metadata().key_value_metadata().unwrap().clone();
     let recorded = kv.iter().find(|k| k.key == "sphygmo_library_header").unwrap().value.clone().unwrap();
     assert_eq!(serde_json::from_str::<LibraryHeader>(&recorded).unwrap(), h);
+    let in_schema = builder.schema().metadata().get("sphygmo_library_header").cloned();
+    assert_eq!(in_schema.as_ref(), Some(&recorded), "the header in the Arrow schema's metadata too");
     let batches: Vec<_> = builder.build().unwrap().map(|b| b.unwrap()).collect();
     let batch = arrow_select_concat(&batches);
-    let failed = h.points.iter().filter(|p| p.index % 5 == 0).count();
+    let failed = h.points.iter().filter(|p| p.index.is_multiple_of(5)).count();
     assert_eq!(batch.num_rows(), failed + 2 * (12 - failed));
     let col = |name: &str| batch.column_by_name(name).unwrap_or_else(|| panic!("no column {name}")).clone();
     let point = col("point");

@@ -1030,7 +1030,7 @@ mod tests {
         let good = serde_json::to_vec(&run(5, 0)).unwrap();
         assert_eq!(h.read_run(5, &good), Ok(run(5, 0)));
         // The same point made for another library (other physics): refused, naming both identities.
-        let other = LibraryHeader { physics: LibraryPhysics { cfl: 0.5, ..h.physics.clone() }, ..h.clone() };
+        let other = LibraryHeader { physics: LibraryPhysics { cfl: 0.5, ..h.physics }, ..h.clone() };
         assert_ne!(other.identity(), h.identity());
         let theirs = serde_json::to_vec(&LibraryRun { library: Some(other.identity()), ..run(5, 0) }).unwrap();
         let e = h.read_run(5, &theirs).unwrap_err().to_string();
