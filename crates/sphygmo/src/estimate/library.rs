@@ -253,7 +253,9 @@ impl Shard {
 
     /// Whether the point at `position` of the header's point list is this shard's.
     pub fn holds(&self, position: usize) -> bool {
-        position % self.count == self.index - 1
+        // `max(1)` and `+ 1` rather than `- 1`: a shard read from a file is checked by
+        // [`LibraryHeader::check_format`], but must not panic before it is.
+        position % self.count.max(1) + 1 == self.index
     }
 }
 
@@ -397,6 +399,9 @@ impl LibraryHeader {
         }
         if self.version >= 2 && self.network_hash.is_none() {
             return Err(LibraryError::MissingNetworkHash);
+        }
+        if let Some(s) = self.shard {
+            Shard::new(s.index, s.count)?;
         }
         Ok(())
     }
@@ -929,6 +934,12 @@ mod tests {
         assert!(!text.contains("shard"));
         let back: LibraryHeader = serde_json::from_str(&serde_json::to_string(&one).unwrap()).unwrap();
         assert_eq!(back, one);
+        // A shard edited into nonsense is refused on reading, not a panic.
+        for (index, count) in [(0, 4), (5, 4), (1, 0)] {
+            let bad = LibraryHeader { shard: Some(Shard { index, count }), ..h.clone() };
+            assert!(!bad.holds(3) || count == 0, "{index}/{count}");
+            assert!(matches!(bad.check_format(), Err(LibraryError::Shard { .. })), "{index}/{count}");
+        }
     }
 
     #[test]
