@@ -43,10 +43,10 @@ use super::space::{
 };
 use crate::analysis::features::{periodic_features, FeatureOptions, Features};
 use crate::kernels::creep::CreepParameters;
+use crate::lumped::Circulation;
+use crate::lumped::LumpedOptions;
 use crate::network::Network;
-use crate::solver::{
-    Circulation, Friction, LumpedOptions, MemoryKind, Model, Parameters, Probe, Simulation, SolverOptions, Wall,
-};
+use crate::solver::{Friction, MemoryKind, Model, Parameters, Probe, Solver, SolverOptions, Wall};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -253,7 +253,9 @@ impl Shard {
 
     /// Whether the point at `position` of the header's point list is this shard's.
     pub fn holds(&self, position: usize) -> bool {
-        position % self.count == self.index - 1
+        // `max(1)` and `+ 1` rather than `- 1`: a shard read from a file is checked by
+        // [`LibraryHeader::check_format`], but must not panic before it is.
+        position % self.count.max(1) + 1 == self.index
     }
 }
 
@@ -397,6 +399,9 @@ impl LibraryHeader {
         }
         if self.version >= 2 && self.network_hash.is_none() {
             return Err(LibraryError::MissingNetworkHash);
+        }
+        if let Some(s) = self.shard {
+            Shard::new(s.index, s.count)?;
         }
         Ok(())
     }
@@ -679,7 +684,7 @@ pub fn run_point(
         Err(e) => RunOutcome::Failed { reason: e.to_string() },
         Ok((params, edv_ml)) => {
             let model = Model::new(network, &params, physics.solver_options(edv_ml));
-            let mut sim = Simulation::new(model);
+            let mut sim = Solver::new(model);
             let probes = site_probes(network);
             match sim.run(&probes, &mut ()) {
                 Err(e) => RunOutcome::Failed { reason: e.to_string() },
@@ -921,6 +926,12 @@ mod tests {
         assert!(!text.contains("shard"));
         let back: LibraryHeader = serde_json::from_str(&serde_json::to_string(&one).unwrap()).unwrap();
         assert_eq!(back, one);
+        // A shard edited into nonsense is refused on reading, not a panic.
+        for (index, count) in [(0, 4), (5, 4), (1, 0)] {
+            let bad = LibraryHeader { shard: Some(Shard { index, count }), ..h.clone() };
+            assert!(!bad.holds(3) || count == 0, "{index}/{count}");
+            assert!(matches!(bad.check_format(), Err(LibraryError::Shard { .. })), "{index}/{count}");
+        }
     }
 
     #[test]
@@ -1022,7 +1033,7 @@ mod tests {
         let good = serde_json::to_vec(&run(5, 0)).unwrap();
         assert_eq!(h.read_run(5, &good), Ok(run(5, 0)));
         // The same point made for another library (other physics): refused, naming both identities.
-        let other = LibraryHeader { physics: LibraryPhysics { cfl: 0.5, ..h.physics.clone() }, ..h.clone() };
+        let other = LibraryHeader { physics: LibraryPhysics { cfl: 0.5, ..h.physics }, ..h.clone() };
         assert_ne!(other.identity(), h.identity());
         let theirs = serde_json::to_vec(&LibraryRun { library: Some(other.identity()), ..run(5, 0) }).unwrap();
         let e = h.read_run(5, &theirs).unwrap_err().to_string();

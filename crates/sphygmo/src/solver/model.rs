@@ -51,7 +51,7 @@ pub enum Wall {
     Viscoelastic(CreepParameters),
     /// A Kelvin–Voigt wall, P = Pe(A) + (Γ/(A0√A))·∂A/∂t with Γ = b1/(2r0) + b0 (openBF's `visco-elastic`; CGS:
     /// b0 in dyn·s/cm, b1 in dyn·s). Linearized, its term in the momentum equation is ν ∂²Q/∂x² with
-    /// ν = Γ/(ρ√A0), taken by a Crank–Nicolson step on Q after each hyperbolic step ([`super::kelvin_voigt`]).
+    /// ν = Γ/(ρ√A0), taken by a Crank–Nicolson step on Q after each hyperbolic step (`super::kelvin_voigt`).
     KelvinVoigt { b0: f64, b1: f64 },
 }
 
@@ -81,10 +81,10 @@ pub struct SolverOptions {
     pub initial_pressure_mmhg: f64,
     /// The whole closed circulation, or Section 4.3's reduced model: the ventricle filled to EDV at each beat's
     /// start, the arteries draining to the constant venous pressure `pv` (the CVP), no loop.
-    pub circulation: super::lumped_model::Circulation,
+    pub circulation: crate::lumped::lumped_model::Circulation,
     /// The baroreflex (Section 2.5), off by default: its parameters and the probe whose beat-mean pressure it
     /// senses (the carotid sinus).
-    pub baroreflex: Option<(super::baroreflex::BaroreflexParams, super::simulation::Probe)>,
+    pub baroreflex: Option<(crate::lumped::baroreflex::BaroreflexParams, super::recorder::Probe)>,
 }
 
 impl SolverOptions {
@@ -125,7 +125,7 @@ impl Default for SolverOptions {
             steady_tolerance: 0.005,
             sample_interval_s: 1e-3,
             initial_pressure_mmhg: 90.0,
-            circulation: super::lumped_model::Circulation::Closed,
+            circulation: crate::lumped::lumped_model::Circulation::Closed,
             baroreflex: None,
         }
     }
