@@ -10,10 +10,10 @@ use sphygmo::analysis::impedance::input_impedance;
 use sphygmo::analysis::pwv::pulse_wave_velocity;
 use sphygmo::analysis::record::{check_pressure_mmhg, check_time};
 use sphygmo::analysis::separation::{separate as li_separate, Separation, SeparationOptions};
-use sphygmo::kernels::creep::CreepParameters;
-use sphygmo::network::Network;
 use sphygmo::estimate::space::set_estimation_parameter;
 use sphygmo::estimate::{Axis, SpaceError};
+use sphygmo::kernels::creep::CreepParameters;
+use sphygmo::network::Network;
 use sphygmo::{ConfigError, Friction, Parameters, Recording, Simulation, Wall, PARAMETERS};
 use std::path::Path;
 
@@ -116,8 +116,10 @@ pub fn from_openbf(path: &Path, inlet: Option<&Path>) -> Result<Network, Fail> {
         }
     };
     let inlet_file = inlet_path.display().to_string();
-    let text = std::fs::read_to_string(&inlet_path)
-        .map_err(map_err!(Kind::Network, &format!("cannot read the inlet file {inlet_file} (give another with inlet=)")))?;
+    let text = std::fs::read_to_string(&inlet_path).map_err(map_err!(
+        Kind::Network,
+        &format!("cannot read the inlet file {inlet_file} (give another with inlet=)")
+    ))?;
     openbf::parse_inlet(&text).map_err(map_err!(Kind::Network, &inlet_file))?;
     Network::from_openbf(&yaml, &text).map_err(map_err!(Kind::Network, &file))
 }
@@ -126,9 +128,7 @@ pub fn parameter_table(net: &Network) -> Vec<(String, String, f64, f64, f64, Str
     let nominal = Parameters::nominal(net);
     PARAMETERS
         .iter()
-        .map(|p| {
-            (p.name.into(), p.unit.into(), nominal.get(p.name).expect("listed"), p.min, p.max, p.meaning.into())
-        })
+        .map(|p| (p.name.into(), p.unit.into(), nominal.get(p.name).expect("listed"), p.min, p.max, p.meaning.into()))
         .collect()
 }
 
@@ -187,7 +187,9 @@ pub fn parameters(net: &Network, sets: &[(String, f64)], reduced: bool) -> Resul
             }
         };
         set_estimation_parameter(net, &mut params, &mut edv, axis, *value).map_err(|e| match e {
-            SpaceError::Parameter { source, .. } => fail(Kind::Parameter, format!("{name} = {value} {}: {source}", axis.unit())),
+            SpaceError::Parameter { source, .. } => {
+                fail(Kind::Parameter, format!("{name} = {value} {}: {source}", axis.unit()))
+            }
             e => because(Kind::Parameter, name)(&e),
         })?;
     }
@@ -225,8 +227,7 @@ fn config_error(e: ConfigError) -> Fail {
 /// Check a request and build the simulation (the façade's builder checks every option).
 pub fn prepare_simulation(net: &Network, r: &SimulationRequest) -> Result<Prepared, Fail> {
     let (params, edv) = parameters(net, &r.parameters, r.reduced)?;
-    let mut builder =
-        Simulation::builder(net).parameters(params).cfl(r.cfl).beats(r.beats).tolerance(r.tolerance);
+    let mut builder = Simulation::builder(net).parameters(params).cfl(r.cfl).beats(r.beats).tolerance(r.tolerance);
     if let Some(f) = friction(r.friction.as_deref())? {
         builder = builder.friction(f);
     }
@@ -234,9 +235,8 @@ pub fn prepare_simulation(net: &Network, r: &SimulationRequest) -> Result<Prepar
         builder = builder.wall(w);
     }
     for &(id, fraction) in &r.probes {
-        let probe = net
-            .probe_at(id, fraction)
-            .map_err(|why| fail(Kind::Config, format!("probe ({id}, {fraction}): {why}")))?;
+        let probe =
+            net.probe_at(id, fraction).map_err(|why| fail(Kind::Config, format!("probe ({id}, {fraction}): {why}")))?;
         builder = builder.probe(probe);
     }
     if r.reduced {
@@ -290,7 +290,10 @@ pub fn sampling(t: &[f64]) -> Result<(f64, f64), Fail> {
 /// within the analyses' limits, and equal lengths where two signals go together.
 fn check_record(what: &str, signals: &[(&str, &[f64])], dt: f64) -> Result<(), Fail> {
     if !(dt.is_finite() && dt > 0.0) {
-        return Err(fail(Kind::Analysis, format!("{what}: dt = {dt} s must be a positive sampling interval in seconds")));
+        return Err(fail(
+            Kind::Analysis,
+            format!("{what}: dt = {dt} s must be a positive sampling interval in seconds"),
+        ));
     }
     if dt > sphygmo::analysis::record::MAX_STEP_S {
         return Err(fail(
@@ -310,7 +313,10 @@ fn check_record(what: &str, signals: &[(&str, &[f64])], dt: f64) -> Result<(), F
             ));
         }
         if x.len() < MIN_SAMPLES {
-            return Err(fail(Kind::Analysis, format!("{what}: {name} has {} samples, need at least {MIN_SAMPLES}", x.len())));
+            return Err(fail(
+                Kind::Analysis,
+                format!("{what}: {name} has {} samples, need at least {MIN_SAMPLES}", x.len()),
+            ));
         }
         if let Some((i, v)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(fail(Kind::Analysis, format!("{what}: {name}: sample {i} is not a finite number ({v})")));
@@ -332,7 +338,8 @@ pub fn features(pressure: &[f64], dt: f64, mmhg: bool) -> Result<String, Fail> {
     let options = FeatureOptions::default();
     let beats = detect_beats(pressure, dt, &options.beats).map_err(map_err!(Kind::Analysis, "features"))?;
     let set = features_of_beats(pressure, dt, &beats, &options).map_err(map_err!(Kind::Analysis, "features"))?;
-    let beats_json: Vec<serde_json::Value> = set.beats.iter().map(|b| serde_json::to_value(b).expect("serializes")).collect();
+    let beats_json: Vec<serde_json::Value> =
+        set.beats.iter().map(|b| serde_json::to_value(b).expect("serializes")).collect();
     Ok(json!({
         "beats": beats_json,
         "mean": set.mean,

@@ -134,10 +134,17 @@ impl PyNetwork {
         let rec = run.recording;
         waves.set_item("period_s", rec.period_s)?;
         waves.set_item("time_s", rec.time_s.into_pyarray(py))?;
-        let traces: Vec<(String, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> = rec
+        let traces: Vec<Trace<'py>> = rec
             .traces
             .into_iter()
-            .map(|t| (t.name, t.pressure_mmhg.into_pyarray(py), t.velocity_cm_s.into_pyarray(py), t.flow_ml_s.into_pyarray(py)))
+            .map(|t| {
+                (
+                    t.name,
+                    t.pressure_mmhg.into_pyarray(py),
+                    t.velocity_cm_s.into_pyarray(py),
+                    t.flow_ml_s.into_pyarray(py),
+                )
+            })
             .collect();
         waves.set_item("traces", traces)?;
         waves.set_item("lv_pressure_mmhg", rec.lv_pressure_mmhg.into_pyarray(py))?;
@@ -157,6 +164,9 @@ impl PyNetwork {
         )
     }
 }
+
+/// One site's waveforms for Python: (name, pressure mmHg, velocity cm/s, flow ml/s).
+type Trace<'py> = (String, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 
 fn slice(a: &PyReadonlyArray1<'_, f64>) -> Vec<f64> {
     a.as_array().to_vec()

@@ -14,7 +14,9 @@ use pyo3::prelude::*;
 use serde_json::json;
 use sphygmo::analysis::beats::detect_beats;
 use sphygmo::analysis::features::features_of_beats;
-use sphygmo::analysis::record::{assess_beats, check_pressure_mmhg, coarse_sampling, small_pulse_pressure, BeatWarning};
+use sphygmo::analysis::record::{
+    assess_beats, check_pressure_mmhg, coarse_sampling, small_pulse_pressure, BeatWarning,
+};
 use sphygmo::estimate::inversion::{
     assess, feature_values, invert, library_completeness, Feature, InversionOptions, Scaling, Surrogates,
     THESIS_FEATURES,
@@ -24,8 +26,8 @@ use sphygmo::estimate::shepard::ShepardOptions;
 use sphygmo::estimate::{Axis, EstimationPoint, ParameterSpace, ScreeningCriteria};
 use sphygmo::network::Network;
 use sphygmo::solver::SolverOptions;
-use sphygmo_store::{LibraryDir, LockedDir, StoreError, TableStatus};
 use sphygmo::units::{cgs_to_mmhg_per_ml, mmhg_per_ml_to_cgs};
+use sphygmo_store::{LibraryDir, LockedDir, StoreError, TableStatus};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -136,7 +138,7 @@ pub fn shard(text: Option<&str>) -> Result<Option<Shard>, Fail> {
 /// header's (by content), the point one of the header's.
 pub fn run_one(network: &Network, header: &LibraryHeader, point: LibraryPoint) -> Result<LibraryRun, Fail> {
     header.check_network(network).map_err(map_err!(Kind::Library, ""))?;
-    if !header.points.iter().any(|p| *p == point) {
+    if !header.points.contains(&point) {
         return Err(fail(Kind::Library, format!("grid point {} is not one of the library's points", point.index)));
     }
     Ok(header.run(network, point))
@@ -158,8 +160,7 @@ pub fn build_native(network: &Network, dir: &LibraryDir, todo: &[LibraryPoint], 
                 }
                 let i = next.fetch_add(1, Ordering::SeqCst);
                 let Some(&p) = todo.get(i) else { break };
-                let written =
-                    run_one(network, dir.header(), p).and_then(|run| dir.write_run(&run).map_err(store_fail));
+                let written = run_one(network, dir.header(), p).and_then(|run| dir.write_run(&run).map_err(store_fail));
                 if let Err(e) = written {
                     *error.lock().expect("not poisoned") = Some(e);
                     break;
@@ -169,7 +170,9 @@ pub fn build_native(network: &Network, dir: &LibraryDir, todo: &[LibraryPoint], 
         }
     });
     match error.into_inner().expect("not poisoned") {
-        Some(e) => Err(Fail { message: format!("the library build stopped (finished runs are kept): {}", e.message), ..e }),
+        Some(e) => {
+            Err(Fail { message: format!("the library build stopped (finished runs are kept): {}", e.message), ..e })
+        }
         None => Ok(ran.into_inner()),
     }
 }
@@ -199,7 +202,13 @@ fn axis_flag(axis: Axis) -> (&'static str, &'static str) {
 }
 
 /// As `sphygmo estimate --json` on a pulse given as samples (mmHg every `dt` s).
-pub fn estimate(library: &Library, net: &Network, pressure: &[f64], dt: f64, r: &EstimateRequest) -> Result<String, Fail> {
+pub fn estimate(
+    library: &Library,
+    net: &Network,
+    pressure: &[f64],
+    dt: f64,
+    r: &EstimateRequest,
+) -> Result<String, Fail> {
     let mut warnings: Vec<serde_json::Value> = Vec::new();
     let mut warn = |kind: &str, message: String| warnings.push(json!({"kind": kind, "message": message}));
     if let Some(w) = library_completeness(library) {
@@ -230,7 +239,10 @@ pub fn estimate(library: &Library, net: &Network, pressure: &[f64], dt: f64, r: 
     for (name, value) in &r.fixed {
         let axis = Axis::ALL.iter().copied().find(|&a| axis_flag(a).0 == name.trim()).ok_or_else(|| {
             let known: Vec<&str> = Axis::ALL.iter().map(|&a| axis_flag(a).0).collect();
-            fail(Kind::Parameter, format!("fix: unknown parameter `{name}`; the estimation parameters are {}", known.join(", ")))
+            fail(
+                Kind::Parameter,
+                format!("fix: unknown parameter `{name}`; the estimation parameters are {}", known.join(", ")),
+            )
         })?;
         if fixed[axis.index()].is_some() {
             return Err(fail(Kind::Parameter, format!("fix: `{name}` is fixed twice")));
@@ -256,7 +268,10 @@ pub fn estimate(library: &Library, net: &Network, pressure: &[f64], dt: f64, r: 
         return Err(fail(Kind::Analysis, format!("estimate: dt = {dt} s must be a sampling interval in (0, 0.05] s")));
     }
     if pressure.len() < 16 {
-        return Err(fail(Kind::Analysis, format!("estimate: the pulse has {} samples, need at least 16", pressure.len())));
+        return Err(fail(
+            Kind::Analysis,
+            format!("estimate: the pulse has {} samples, need at least 16", pressure.len()),
+        ));
     }
     check_pressure_mmhg("pressure", pressure).map_err(map_err!(Kind::Analysis, "estimate"))?;
     let options = library.header.features.options();
@@ -300,7 +315,10 @@ pub fn estimate(library: &Library, net: &Network, pressure: &[f64], dt: f64, r: 
         .map(|&a| {
             let v = point.get(a);
             let v = if a == Axis::ElvMax { cgs_to_mmhg_per_ml(v) } else { v };
-            (axis_flag(a).0.to_string(), json!({"value": v, "unit": axis_flag(a).1, "fixed": fixed[a.index()].is_some()}))
+            (
+                axis_flag(a).0.to_string(),
+                json!({"value": v, "unit": axis_flag(a).1, "fixed": fixed[a.index()].is_some()}),
+            )
         })
         .collect();
     let feats: Vec<serde_json::Value> = features
@@ -452,7 +470,8 @@ fn library_lock(dir: PathBuf) -> PyResult<(PyLocked, Vec<String>)> {
 fn library_run_point(py: Python<'_>, network_json: &str, header_json: &str, point_json: &str) -> PyResult<String> {
     let net = crate::bind::from_json(network_json)?;
     let header = header_from(header_json)?;
-    let point: LibraryPoint = serde_json::from_str(point_json).map_err(map_err!(Kind::Library, "not a library point"))?;
+    let point: LibraryPoint =
+        serde_json::from_str(point_json).map_err(map_err!(Kind::Library, "not a library point"))?;
     let run = py.detach(move || run_one(&net, &header, point))?;
     Ok(serde_json::to_string(&run).expect("a run serializes"))
 }
