@@ -17,13 +17,8 @@ use crate::network_cmd::NetworkArg;
 use crate::waveform_csv::Waveforms;
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use sphygmo::analysis::beats::detect_beats;
-use sphygmo::analysis::features::features_of_beats;
-use sphygmo::analysis::record::{assess_beats, small_pulse_pressure, BeatWarning};
-use sphygmo::estimate::inversion::{
-    assess, feature_values, invert, library_completeness, Feature, InversionOptions, Scaling, Surrogates,
-    THESIS_FEATURES,
-};
+use sphygmo::estimate::inversion::{EstimationError, Feature, InversionOptions, Scaling, THESIS_FEATURES};
+use sphygmo::estimate::pulse::{estimate_from_pulse, PulseRequest, PulseWarning, WarningSubject};
 use sphygmo::estimate::shepard::ShepardOptions;
 use sphygmo::estimate::{Axis, EstimationPoint};
 use sphygmo::units::cgs_to_mmhg_per_ml;
@@ -80,16 +75,6 @@ pub const EXIT_WARNINGS: u8 = 2;
 struct Warning {
     kind: &'static str,
     message: String,
-}
-
-fn beat_warning(w: BeatWarning) -> Warning {
-    let kind = match w {
-        BeatWarning::IrregularPeriods { .. } => "irregular_beats",
-        BeatWarning::Dissimilar { .. } => "dissimilar_beats",
-        BeatWarning::LatePeak { .. } => "missed_beats",
-        _ => "unstable_beats",
-    };
-    Warning { kind, message: w.to_string() }
 }
 
 /// Options shared by `estimate` and `selftest`.
@@ -184,13 +169,9 @@ pub fn describe_point(p: &EstimationPoint) -> Vec<(String, f64, &'static str)> {
 
 pub fn run(args: EstimateArgs) -> Result<ExitCode> {
     let library = load_library(&args.library)?;
-    let mut warnings: Vec<Warning> = Vec::new();
-    if let Some(w) = library_completeness(&library) {
-        warnings.push(Warning { kind: w.kind(), message: format!("library {}: {w}", args.library.display()) });
-    }
     let net = library_network(&args.network, &library)?;
     let features = args.common.features()?;
-    let mut fixed = parse_fixed(&args.fix)?;
+    let fixed = parse_fixed(&args.fix)?;
     let scaling = match (args.wave_speed_cm_s, args.height_cm) {
         (None, None) => None,
         (Some(c), Some(l)) => {
@@ -199,61 +180,52 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
         }
         _ => bail!("--wave-speed-cm-s and --height-cm go together (the scales c0 and L of (4.3.1)–(4.3.5))"),
     };
-    if let Some((patient, model)) = &scaling {
-        // Fixed values are the patient's: move them to the model's scale too.
-        let given = EstimationPoint::from_array(std::array::from_fn(|k| fixed[k].unwrap_or(1.0)));
-        let moved = patient.point_to(&given, model).to_array();
-        for k in 0..6 {
-            fixed[k] = fixed[k].map(|_| moved[k]);
-        }
-    }
     let w = Waveforms::read(&args.waveform)?;
     let column = match &args.column {
         Some(c) => c.clone(),
         None => w.resolve_site(&args.site, "_pressure_mmhg")?,
     };
     let sampling = w.sampling(&args.time, 16)?;
-    if let Some(note) = sampling.coarse_note() {
-        warnings.push(Warning { kind: "coarse_sampling", message: format!("{}: {note}", w.path().display()) });
-    }
     let pressure = w.column(&column)?;
     // The library is in mmHg: a pulse in another unit would be matched, confidently, to the wrong state.
     w.check_mmhg(&column, &pressure)?;
-    let options = library.header.features.options();
-    let cannot = || format!("{}: cannot read the pulse features of '{column}'", w.path().display());
-    // extract_features in two steps, so the beats can be checked for regularity too.
-    let beats = detect_beats(&pressure, sampling.dt, &options.beats).with_context(cannot)?;
-    let set = features_of_beats(&pressure, sampling.dt, &beats, &options).with_context(cannot)?;
-    for b in assess_beats(&pressure, sampling.dt, &beats) {
-        let b = beat_warning(b);
-        warnings.push(Warning { message: format!("{}: '{column}': {}", w.path().display(), b.message), ..b });
+    let request = PulseRequest {
+        site: args.site.clone(),
+        features: features.clone(),
+        fixed,
+        scaling,
+        shepard: args.common.shepard(),
+        inversion: args.common.inversion()?,
+    };
+    let result = estimate_from_pulse(&library, &pressure, sampling.dt, &request).map_err(|e| match e {
+        EstimationError::Pulse(_) => anyhow::Error::new(e)
+            .context(format!("{}: cannot read the pulse features of '{column}'", w.path().display())),
+        other => other.into(),
+    })?;
+    // The library's warnings, the record's sampling, then the pulse's and the fit's, each named by what it concerns.
+    let mut warnings: Vec<Warning> = Vec::new();
+    let said = |pw: &PulseWarning| {
+        let message = match pw.subject {
+            WarningSubject::Library => format!("library {}: {}", args.library.display(), pw.message),
+            WarningSubject::Pulse => format!("{}: '{column}': {}", w.path().display(), pw.message),
+            WarningSubject::Fit => pw.message.clone(),
+        };
+        Warning { kind: pw.kind, message }
+    };
+    let (library_warnings, others): (Vec<&PulseWarning>, Vec<&PulseWarning>) =
+        result.warnings.iter().partition(|pw| pw.subject == WarningSubject::Library);
+    warnings.extend(library_warnings.into_iter().map(said));
+    if let Some(note) = sampling.coarse_note() {
+        warnings.push(Warning { kind: "coarse_sampling", message: format!("{}: {note}", w.path().display()) });
     }
-    if let Some(m) = small_pulse_pressure(set.mean.pulse_pressure) {
-        warnings.push(Warning {
-            kind: "small_pulse_pressure",
-            message: format!("{}: '{column}': {m}", w.path().display()),
-        });
-    }
-    let mut measured = feature_values(&features, &set.mean)?;
-    if let Some((patient, model)) = &scaling {
-        for (f, v) in features.iter().zip(measured.iter_mut()) {
-            *v = patient.feature_to(*f, *v, model);
-        }
-    }
-    let surrogates = Surrogates::build(&library, &args.site, &features, args.common.shepard())?;
-    let estimate = invert(&surrogates, &measured, &fixed, &args.common.inversion()?)?;
-    for a in assess(&surrogates, &measured, &fixed, &estimate) {
-        let scaled = if scaling.is_some() { " (at the model's scale)" } else { "" };
-        warnings.push(Warning { kind: a.kind(), message: format!("{a}{scaled}") });
-    }
+    warnings.extend(others.into_iter().map(said));
     for w in &warnings {
         eprintln!("warning: {}", w.message);
     }
     let code = if args.strict && !warnings.is_empty() { ExitCode::from(EXIT_WARNINGS) } else { ExitCode::SUCCESS };
-    let point = match &scaling {
-        Some((patient, model)) => model.point_to(&estimate.point, patient),
-        None => estimate.point,
-    };
+    let (point, estimate, measured, set, fixed) =
+        (result.point, &result.estimate, result.measured.as_slice(), &result.pulse, result.fixed);
+    let scaling = &request.scaling;
 
     if args.json {
         let params: serde_json::Map<String, serde_json::Value> = Axis::ALL
@@ -269,7 +241,7 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
             .collect();
         let feats: Vec<serde_json::Value> = features
             .iter()
-            .zip(&measured)
+            .zip(measured)
             .zip(&estimate.predicted)
             .map(|((f, m), p)| serde_json::json!({"feature": f.name(), "measured": m, "surrogate": p}))
             .collect();
@@ -282,7 +254,7 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
             "features": feats,
             "misfit": estimate.misfit,
             "model_scale": scaling.is_some(),
-            "library_runs": surrogates.runs(),
+            "library_runs": result.library_runs,
             "warnings": warnings
                 .iter()
                 .map(|w| serde_json::json!({"kind": w.kind, "message": w.message}))
@@ -301,7 +273,7 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
         "{}: '{column}', {beats_said}; {} surrogates from {} library runs at the {} site{}",
         w.path().display(),
         features.len(),
-        surrogates.runs(),
+        result.library_runs,
         args.site,
         if scaling.is_some() { " (features moved to the model's scale by (4.3.1)–(4.3.5))" } else { "" }
     );
@@ -311,7 +283,7 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
         let _ = writeln!(s, "{name:<34} {v:>10.3}  {unit}{tag}");
     }
     let _ = writeln!(s, "{:<22} {:>12} {:>12} {:>9}", "feature", "measured", "surrogate", "rel. err");
-    for ((f, m), p) in features.iter().zip(&measured).zip(&estimate.predicted) {
+    for ((f, m), p) in features.iter().zip(measured).zip(&estimate.predicted) {
         let _ = writeln!(s, "{:<22} {m:>12.4} {p:>12.4} {:>8.2}%", f.name(), 100.0 * (p - m) / m);
     }
     let _ = writeln!(

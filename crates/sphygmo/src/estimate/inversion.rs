@@ -142,6 +142,9 @@ impl fmt::Display for Feature {
 pub enum EstimationError {
     #[error(transparent)]
     Library(#[from] LibraryError),
+    /// The measured pulse's features cannot be read.
+    #[error(transparent)]
+    Pulse(#[from] crate::analysis::AnalysisError),
     #[error("the surrogate of {feature} cannot be built: {source}")]
     Surrogate { feature: Feature, source: ShepardError },
     #[error("no feature chosen: the misfit needs at least one")]

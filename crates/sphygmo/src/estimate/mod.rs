@@ -5,6 +5,7 @@
 //!   mean arterial pressure and cardiac output are physiological).
 //! - [`library`]: the reduced distributed model run at every kept point, one steady beat per site and its
 //!   features (Section 4.4), with its versioned JSON format.
+//! - [`pulse`]: the estimate from one measured pressure pulse, end to end, with every warning;
 //! - [`shepard`]: Renka's modified quadratic Shepard interpolation in n dimensions, the surrogates of Section 4.5.2.
 //! - [`inversion`]: one surrogate per pulse feature, and the bounded minimization of the relative feature misfit
 //!   (5.1) with any parameters fixed (Section 4.5.3); the non-dimensionalization (4.3.1)–(4.3.5).
@@ -14,6 +15,7 @@
 
 pub mod inversion;
 pub mod library;
+pub mod pulse;
 pub mod selftest;
 pub mod shepard;
 pub mod space;
