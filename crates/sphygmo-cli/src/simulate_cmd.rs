@@ -182,7 +182,7 @@ pub fn parameters_from(net: &Network, sets: &[String]) -> Result<Parameters> {
 /// `pv` slot) and `svr` (PRU, absolute: svr_scale = svr / the network's peripheral resistance). The EDV's range is
 /// checked when the simulation is built.
 pub fn reduced_parameters_from(net: &Network, sets: &[String], reduced: bool) -> Result<(Parameters, f64)> {
-    let mut params = Parameters::nominal(&net);
+    let mut params = Parameters::nominal(net);
     let mut edv = DEFAULT_REDUCED_EDV_ML;
     for s in sets {
         let (name, value) = s.split_once('=').map(|(n, v)| (n.trim(), v.trim())).unwrap_or((s.as_str(), ""));
@@ -205,7 +205,7 @@ pub fn reduced_parameters_from(net: &Network, sets: &[String], reduced: bool) ->
 }
 
 pub fn list_params(net: &Network) -> String {
-    let nominal = Parameters::nominal(&net);
+    let nominal = Parameters::nominal(net);
     // The limits are printed exactly as `--set` checks them (shortest round-trip form): a printed bound is accepted.
     let mut out = format!("{:<16} {:<8} {:>10} {:>20} {:>20}  meaning\n", "name", "unit", "nominal", "min", "max");
     for p in PARAMETERS {

@@ -233,9 +233,9 @@ fn check_valid(net: &Network) -> Result<(), TestCaseError> {
         prop_assert!(net.multiplicity(s) <= limits::MAX_MULTIPLICITY);
     }
 
-    let params = Parameters::nominal(&net);
+    let params = Parameters::nominal(net);
     let mut options = SolverOptions::default();
-    options.apply_description(&net);
+    options.apply_description(net);
     let model = Model::new(net, &params, options);
     prop_assert_eq!(model.node_count(), net.node_count());
     finite_all("model c0", &model.law.iter().map(|l| l.c0).collect::<Vec<_>>())?;

@@ -164,7 +164,7 @@ pub fn pressure_histories(
     probes: &[Probe],
     t_end: f64,
 ) -> Result<(Vec<f64>, Vec<Vec<f64>>), SolverError> {
-    let params = Parameters::nominal(&net);
+    let params = Parameters::nominal(net);
     let model = Model::new(net, &params, options).with_prescribed_inflow(inflow);
     let mut sim = Solver::new(model);
     let mut t = Vec::new();
