@@ -7,23 +7,17 @@
 //! merged and estimated from by `sphygmo`, and back. Everything above the Python section is Rust values in and out
 //! (JSON text for headers, points and runs); the wrappers at the bottom release the GIL around every run.
 
-use crate::bind::{fail, map_err, Fail, Kind};
+use crate::bind::{because, fail, map_err, Fail, Kind};
 use crate::PyNetwork;
 use numpy::PyReadonlyArray1;
 use pyo3::prelude::*;
 use serde_json::json;
-use sphygmo::analysis::beats::detect_beats;
-use sphygmo::analysis::features::features_of_beats;
-use sphygmo::analysis::record::{
-    assess_beats, check_pressure_mmhg, coarse_sampling, small_pulse_pressure, BeatWarning,
-};
-use sphygmo::estimate::inversion::{
-    assess, feature_values, invert, library_completeness, Feature, InversionOptions, Scaling, Surrogates,
-    THESIS_FEATURES,
-};
+use sphygmo::analysis::record::{check_pressure_mmhg, coarse_sampling};
+use sphygmo::estimate::inversion::{EstimationError, Feature, InversionOptions, Scaling, THESIS_FEATURES};
 use sphygmo::estimate::library::{plan, Library, LibraryHeader, LibraryPhysics, LibraryPoint, LibraryRun, Shard};
+use sphygmo::estimate::pulse::{estimate_from_pulse, PulseRequest, PulseWarning, WarningSubject};
 use sphygmo::estimate::shepard::ShepardOptions;
-use sphygmo::estimate::{Axis, EstimationPoint, ParameterSpace, ScreeningCriteria};
+use sphygmo::estimate::{Axis, ParameterSpace, ScreeningCriteria};
 use sphygmo::network::Network;
 use sphygmo::solver::SolverOptions;
 use sphygmo::units::{cgs_to_mmhg_per_ml, mmhg_per_ml_to_cgs};
@@ -201,7 +195,8 @@ fn axis_flag(axis: Axis) -> (&'static str, &'static str) {
     }
 }
 
-/// As `sphygmo estimate --json` on a pulse given as samples (mmHg every `dt` s).
+/// As `sphygmo estimate --json` on a pulse given as samples (mmHg every `dt` s): the library's
+/// [`estimate_from_pulse`], with the CLI's option checks and JSON.
 pub fn estimate(
     library: &Library,
     net: &Network,
@@ -209,11 +204,6 @@ pub fn estimate(
     dt: f64,
     r: &EstimateRequest,
 ) -> Result<String, Fail> {
-    let mut warnings: Vec<serde_json::Value> = Vec::new();
-    let mut warn = |kind: &str, message: String| warnings.push(json!({"kind": kind, "message": message}));
-    if let Some(w) = library_completeness(library) {
-        warn(w.kind(), format!("library: {w}"));
-    }
     library.header.check_network(net).map_err(map_err!(Kind::Library, "pass the library's own network"))?;
     let features: Vec<Feature> = match &r.features {
         None => THESIS_FEATURES.to_vec(),
@@ -257,13 +247,6 @@ pub fn estimate(
         }
         _ => return Err(fail(Kind::Config, "wave_speed_cm_s and height_cm go together (the scales c0 and L)")),
     };
-    if let Some((patient, model)) = &scaling {
-        let given = EstimationPoint::from_array(std::array::from_fn(|k| fixed[k].unwrap_or(1.0)));
-        let moved = patient.point_to(&given, model).to_array();
-        for k in 0..6 {
-            fixed[k] = fixed[k].map(|_| moved[k]);
-        }
-    }
     if !(dt.is_finite() && dt > 0.0 && dt <= sphygmo::analysis::record::MAX_STEP_S) {
         return Err(fail(Kind::Analysis, format!("estimate: dt = {dt} s must be a sampling interval in (0, 0.05] s")));
     }
@@ -274,42 +257,29 @@ pub fn estimate(
         ));
     }
     check_pressure_mmhg("pressure", pressure).map_err(map_err!(Kind::Analysis, "estimate"))?;
-    let options = library.header.features.options();
-    let beats = detect_beats(pressure, dt, &options.beats).map_err(map_err!(Kind::Analysis, "estimate"))?;
-    let set = features_of_beats(pressure, dt, &beats, &options).map_err(map_err!(Kind::Analysis, "estimate"))?;
-    if let Some(note) = coarse_sampling(dt) {
-        warn("coarse_sampling", note);
-    }
-    for b in assess_beats(pressure, dt, &beats) {
-        // The CLI's kinds.
-        let kind = match b {
-            BeatWarning::IrregularPeriods { .. } => "irregular_beats",
-            BeatWarning::Dissimilar { .. } => "dissimilar_beats",
-            BeatWarning::LatePeak { .. } => "missed_beats",
-            _ => "unstable_beats",
-        };
-        warn(kind, b.to_string());
-    }
-    if let Some(m) = small_pulse_pressure(set.mean.pulse_pressure) {
-        warn("small_pulse_pressure", m);
-    }
-    let mut measured = feature_values(&features, &set.mean).map_err(map_err!(Kind::Estimation, ""))?;
-    if let Some((patient, model)) = &scaling {
-        for (f, v) in features.iter().zip(measured.iter_mut()) {
-            *v = patient.feature_to(*f, *v, model);
-        }
-    }
-    let surrogates = Surrogates::build(library, &r.site, &features, ShepardOptions { nq: None, nw: None })
-        .map_err(map_err!(Kind::Estimation, ""))?;
-    let inversion = InversionOptions { starts: r.starts, ..InversionOptions::default() };
-    let estimate = invert(&surrogates, &measured, &fixed, &inversion).map_err(map_err!(Kind::Estimation, ""))?;
-    for a in assess(&surrogates, &measured, &fixed, &estimate) {
-        warn(a.kind(), a.to_string());
-    }
-    let point = match &scaling {
-        Some((patient, model)) => model.point_to(&estimate.point, patient),
-        None => estimate.point,
+    let request = PulseRequest {
+        site: r.site.clone(),
+        features: features.clone(),
+        fixed,
+        scaling,
+        shepard: ShepardOptions { nq: None, nw: None },
+        inversion: InversionOptions { starts: r.starts, ..InversionOptions::default() },
     };
+    let result = estimate_from_pulse(library, pressure, dt, &request).map_err(|e| match e {
+        EstimationError::Pulse(_) => because(Kind::Analysis, "estimate: cannot read the pulse features")(&e),
+        e => because(Kind::Estimation, "")(&e),
+    })?;
+    // In the CLI's order: the library's warnings, the sampling's, then the pulse's and the fit's.
+    let (library_warnings, others): (Vec<&PulseWarning>, Vec<&PulseWarning>) =
+        result.warnings.iter().partition(|w| w.subject == WarningSubject::Library);
+    let mut warnings: Vec<serde_json::Value> =
+        library_warnings.iter().map(|w| json!({"kind": w.kind, "message": w.message})).collect();
+    if let Some(note) = coarse_sampling(dt) {
+        warnings.push(json!({"kind": "coarse_sampling", "message": note}));
+    }
+    warnings.extend(others.iter().map(|w| json!({"kind": w.kind, "message": w.message})));
+    let (point, estimate, measured) = (result.point, &result.estimate, &result.measured);
+    let fixed = result.fixed;
     let params: serde_json::Map<String, serde_json::Value> = Axis::ALL
         .iter()
         .map(|&a| {
@@ -323,19 +293,19 @@ pub fn estimate(
         .collect();
     let feats: Vec<serde_json::Value> = features
         .iter()
-        .zip(&measured)
+        .zip(measured)
         .zip(&estimate.predicted)
         .map(|((f, m), p)| json!({"feature": f.name(), "measured": m, "surrogate": p}))
         .collect();
     Ok(json!({
         "site": r.site,
-        "beats": set.beats.len(),
+        "beats": result.pulse.beats.len(),
         "parameters": params,
         "features": feats,
         "misfit": estimate.misfit,
         "evaluations": estimate.evaluations,
-        "model_scale": scaling.is_some(),
-        "library_runs": surrogates.runs(),
+        "model_scale": request.scaling.is_some(),
+        "library_runs": result.library_runs,
         "warnings": warnings,
     })
     .to_string())
