@@ -356,10 +356,7 @@ pub fn impedance(pressure: &[f64], flow: &[f64], dt: f64, harmonics: usize) -> R
         return Err(fail(Kind::Analysis, format!("impedance: harmonics must lie in 1..=1000, got {harmonics}")));
     }
     let beats = detect_beats(pressure, dt, &BeatOptions::default()).map_err(map_err!(Kind::Analysis, "impedance"))?;
-    let first = beats.onsets_s.first().copied().unwrap_or(0.0);
-    let last = beats.onsets_s.last().copied().unwrap_or(0.0);
-    let i1 = ((last / dt).round() as usize).min(pressure.len());
-    let i0 = ((first / dt).round() as usize).min(i1);
+    let std::ops::Range { start: i0, end: i1 } = beats.whole_beats(dt, pressure.len());
     let z = input_impedance(&pressure[i0..i1], &flow[i0..i1], dt, beats.count(), harmonics)
         .map_err(map_err!(Kind::Analysis, "impedance"))?;
     if z.harmonics.is_empty() {

@@ -330,9 +330,7 @@ fn impedance(args: &PairArgs, out: &OutArgs, harmonics: usize) -> Result<()> {
     let outputs = pair.outputs(out, "impedance")?;
     warn_beats(&file, &pair.pressure_col, &pair.pressure, pair.dt, &beats);
     // Onset of the first beat to onset of the last: a whole number of beats (detection gives at least two onsets).
-    let (first, last) = (beats.onsets_s.first().copied().unwrap_or(0.0), beats.onsets_s.last().copied().unwrap_or(0.0));
-    let i1 = ((last / pair.dt).round() as usize).min(pair.pressure.len());
-    let i0 = ((first / pair.dt).round() as usize).min(i1);
+    let std::ops::Range { start: i0, end: i1 } = beats.whole_beats(pair.dt, pair.pressure.len());
     let z = input_impedance(&pair.pressure[i0..i1], &pair.flow[i0..i1], pair.dt, beats.count(), harmonics)
         .with_context(|| format!("{file}: impedance from '{}' and '{}'", pair.pressure_col, pair.flow_col))?;
 

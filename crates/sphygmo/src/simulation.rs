@@ -489,9 +489,6 @@ fn check_probe(network: &Network, p: &Probe) -> Result<(), ConfigError> {
     if !(p.position >= 0.0 && p.position <= last) {
         return Err(fail(format!("node position {} is outside 0..={last}", p.position)));
     }
-    if p.name.trim().is_empty() {
-        return Err(fail("a probe needs a name".into()));
-    }
     Ok(())
 }
 

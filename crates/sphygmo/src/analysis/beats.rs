@@ -88,6 +88,16 @@ pub struct Beats {
 }
 
 impl Beats {
+    /// The samples from the onset of the first beat to the onset of the last, of a record of `len` samples every
+    /// `dt` s: a whole number of beats, what the impedance spectrum is computed over.
+    pub fn whole_beats(&self, dt: f64, len: usize) -> std::ops::Range<usize> {
+        let first = self.onsets_s.first().copied().unwrap_or(0.0);
+        let last = self.onsets_s.last().copied().unwrap_or(0.0);
+        let end = ((last / dt).round() as usize).min(len);
+        let start = ((first / dt).round() as usize).min(end);
+        start..end
+    }
+
     /// Number of complete beats (onset to onset).
     pub fn count(&self) -> usize {
         self.periods_s.len()
