@@ -177,10 +177,10 @@ pub fn parameters_from(net: &Network, sets: &[String]) -> Result<Parameters> {
     Ok(reduced_parameters_from(net, sets, false)?.0)
 }
 
-/// Parameters from `--set`, and the reduced model's EDV. With `reduced`, the estimation parameters of Table 4.6 are
-/// accepted too, mapped by [`set_estimation_parameter`]: `edv` (ml), `cvp` (mmHg, the constant venous pressure: the
-/// `pv` slot) and `svr` (PRU, absolute: svr_scale = svr / the network's peripheral resistance). The EDV's range is
-/// checked when the simulation is built.
+/// Parameters from `--set`, and the reduced model's EDV. The estimation parameters of Table 4.6 are accepted too,
+/// mapped by [`set_estimation_parameter`]: `svr` (PRU, absolute: svr_scale = svr / the network's peripheral
+/// resistance) in either circulation and, with `reduced`, `edv` (ml) and `cvp` (mmHg, the constant venous pressure:
+/// the `pv` slot), as the Python package takes them. The EDV's range is checked when the simulation is built.
 pub fn reduced_parameters_from(net: &Network, sets: &[String], reduced: bool) -> Result<(Parameters, f64)> {
     let mut params = Parameters::nominal(net);
     let mut edv = DEFAULT_REDUCED_EDV_ML;
@@ -196,7 +196,8 @@ pub fn reduced_parameters_from(net: &Network, sets: &[String], reduced: bool) ->
                 continue;
             }
         };
-        if !reduced {
+        // SVR (absolute PRU) means the same in either circulation; EDV and CVP only in the reduced one.
+        if !reduced && axis != Axis::Svr {
             bail!("--set {s}: `{name}` is an estimation parameter of the reduced model; add --reduced");
         }
         set_estimation_parameter(net, &mut params, &mut edv, axis, number()?).with_context(|| format!("--set {s}"))?;
