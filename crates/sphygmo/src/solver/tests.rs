@@ -173,7 +173,7 @@ fn prescribed_inflow_without_a_loop_conserves_volume() {
 
 /// Slow tier (about 30 s): `sphygmo verify` runs the same suite; `.ci/run` runs this once with `--ignored`.
 #[test]
-#[ignore = "slow tier: run by .ci/run (cargo test -p sphygmo --lib -- --ignored)"]
+#[ignore = "slow tier: run by .ci/run (cargo test --workspace --lib -- --ignored)"]
 fn every_verification_case_passes() {
     let failed: Vec<String> = crate::verify::run_all()
         .into_iter()
@@ -376,7 +376,7 @@ fn reduced_model_matches_the_full_model_given_its_filling() {
 
 /// Slow tier (about 35 s: two runs of eight beats); `.ci/run` runs it once with `--ignored`.
 #[test]
-#[ignore = "slow tier: run by .ci/run (cargo test -p sphygmo --lib -- --ignored)"]
+#[ignore = "slow tier: run by .ci/run (cargo test --workspace --lib -- --ignored)"]
 fn baroreflex_defends_pressure_in_the_distributed_model() {
     // Peripheral resistance lowered by 30 %: with the reflex closed on the carotid site (set point 100 mmHg) the
     // heart speeds up and the mean pressure falls less than without it. (Timing and each limb's delay are tested
