@@ -20,7 +20,6 @@ use sphygmo::estimate::shepard::ShepardOptions;
 use sphygmo::estimate::{Axis, ParameterSpace, ScreeningCriteria};
 use sphygmo::network::Network;
 use sphygmo::solver::SolverOptions;
-use sphygmo::units::{cgs_to_mmhg_per_ml, mmhg_per_ml_to_cgs};
 use sphygmo_store::{LibraryDir, LockedDir, StoreError, TableStatus};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -184,17 +183,6 @@ pub struct EstimateRequest {
     pub height_cm: Option<f64>,
 }
 
-fn axis_flag(axis: Axis) -> (&'static str, &'static str) {
-    match axis {
-        Axis::HeartRate => ("hr", "bpm"),
-        Axis::ElvMax => ("elv_max", "mmHg/ml"),
-        Axis::Edv => ("edv", "ml"),
-        Axis::Omega => ("omega", "fraction of the cycle"),
-        Axis::Cvp => ("cvp", "mmHg"),
-        Axis::Svr => ("svr", "PRU"),
-    }
-}
-
 /// As `sphygmo estimate --json` on a pulse given as samples (mmHg every `dt` s): the library's
 /// [`estimate_from_pulse`], with the CLI's option checks and JSON.
 pub fn estimate(
@@ -227,8 +215,8 @@ pub fn estimate(
     }
     let mut fixed: [Option<f64>; 6] = [None; 6];
     for (name, value) in &r.fixed {
-        let axis = Axis::ALL.iter().copied().find(|&a| axis_flag(a).0 == name.trim()).ok_or_else(|| {
-            let known: Vec<&str> = Axis::ALL.iter().map(|&a| axis_flag(a).0).collect();
+        let axis = Axis::from_short_name(name).ok_or_else(|| {
+            let known: Vec<&str> = Axis::ALL.iter().map(|&a| a.short_name()).collect();
             fail(
                 Kind::Parameter,
                 format!("fix: unknown parameter `{name}`; the estimation parameters are {}", known.join(", ")),
@@ -237,7 +225,7 @@ pub fn estimate(
         if fixed[axis.index()].is_some() {
             return Err(fail(Kind::Parameter, format!("fix: `{name}` is fixed twice")));
         }
-        fixed[axis.index()] = Some(if axis == Axis::ElvMax { mmhg_per_ml_to_cgs(*value) } else { *value });
+        fixed[axis.index()] = Some(axis.from_clinical(*value));
     }
     let scaling = match (r.wave_speed_cm_s, r.height_cm) {
         (None, None) => None,
@@ -278,18 +266,11 @@ pub fn estimate(
         warnings.push(json!({"kind": "coarse_sampling", "message": note}));
     }
     warnings.extend(others.iter().map(|w| json!({"kind": w.kind, "message": w.message})));
-    let (point, estimate, measured) = (result.point, &result.estimate, &result.measured);
-    let fixed = result.fixed;
-    let params: serde_json::Map<String, serde_json::Value> = Axis::ALL
-        .iter()
-        .map(|&a| {
-            let v = point.get(a);
-            let v = if a == Axis::ElvMax { cgs_to_mmhg_per_ml(v) } else { v };
-            (
-                axis_flag(a).0.to_string(),
-                json!({"value": v, "unit": axis_flag(a).1, "fixed": fixed[a.index()].is_some()}),
-            )
-        })
+    let (estimate, measured) = (&result.estimate, &result.measured);
+    let params: serde_json::Map<String, serde_json::Value> = result
+        .clinical_parameters()
+        .into_iter()
+        .map(|(name, value, unit, fixed)| (name.to_string(), json!({"value": value, "unit": unit, "fixed": fixed})))
         .collect();
     let feats: Vec<serde_json::Value> = features
         .iter()

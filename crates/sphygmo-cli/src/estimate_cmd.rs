@@ -228,15 +228,11 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
     let scaling = &request.scaling;
 
     if args.json {
-        let params: serde_json::Map<String, serde_json::Value> = Axis::ALL
-            .iter()
-            .map(|&a| {
-                let v = point.get(a);
-                let v = if a == Axis::ElvMax { cgs_to_mmhg_per_ml(v) } else { v };
-                (
-                    axis_flag(a).0.to_string(),
-                    serde_json::json!({"value": v, "unit": axis_flag(a).1, "fixed": fixed[a.index()].is_some()}),
-                )
+        let params: serde_json::Map<String, serde_json::Value> = result
+            .clinical_parameters()
+            .into_iter()
+            .map(|(name, value, unit, fixed)| {
+                (name.to_string(), serde_json::json!({"value": value, "unit": unit, "fixed": fixed}))
             })
             .collect();
         let feats: Vec<serde_json::Value> = features

@@ -67,6 +67,19 @@ pub struct PulseEstimate {
     pub warnings: Vec<PulseWarning>,
 }
 
+impl PulseEstimate {
+    /// Each parameter of the estimate in its clinical unit ([`crate::estimate::Axis::clinical_unit`]), in
+    /// [`crate::estimate::Axis::ALL`] order: (name, value, unit, held fixed).
+    pub fn clinical_parameters(&self) -> Vec<(&'static str, f64, &'static str, bool)> {
+        crate::estimate::Axis::ALL
+            .iter()
+            .map(|&a| {
+                (a.short_name(), a.to_clinical(self.point.get(a)), a.clinical_unit(), self.fixed[a.index()].is_some())
+            })
+            .collect()
+    }
+}
+
 fn beat_warning(w: &BeatWarning) -> &'static str {
     match w {
         BeatWarning::IrregularPeriods { .. } => "irregular_beats",
