@@ -309,6 +309,14 @@ struct Recursive {
     on_new: Vec<f64>,
     /// Σ_i on_new: one value, or one per node.
     new_weight: Vec<f64>,
+    /// Σ_i on_last: one value, or one per node.
+    on_last_sum: Vec<f64>,
+    /// Per node: I = Σ_i I_i now, and the known part of the next step, Σ_i decay_i·I_i + Σ_i on_last_i·last, both
+    /// accumulated by `advance` in the same pass (the known part with the coefficients in force, so it is valid
+    /// until the next `prepare`).
+    sum_now: Vec<f64>,
+    known_next: Vec<f64>,
+    known_valid: bool,
 }
 
 impl Recursive {
@@ -328,6 +336,10 @@ impl Recursive {
             on_last: vec![0.0; cells],
             on_new: vec![0.0; cells],
             new_weight: vec![0.0; n_nodes.max(1)],
+            on_last_sum: vec![0.0; n_nodes.max(1)],
+            sum_now: vec![0.0; n_nodes],
+            known_next: vec![0.0; n_nodes],
+            known_valid: false,
         }
     }
 
@@ -363,15 +375,17 @@ impl Recursive {
             Scale::Uniform(s) => {
                 check_scale(0, s)?;
                 self.per_node = false;
-                let mut total = 0.0;
+                let (mut total, mut total_last) = (0.0, 0.0);
                 for i in 0..m {
                     let (d, a, b) = Self::coefficients(self.form, self.weights[i], self.rates[i], s, dt);
                     self.decay[i] = d;
                     self.on_last[i] = a;
                     self.on_new[i] = b;
                     total += b;
+                    total_last += a;
                 }
                 self.new_weight[0] = total;
+                self.on_last_sum[0] = total_last;
             }
             Scale::PerNode(scales) => {
                 assert_eq!(scales.len(), n, "one scale per node");
@@ -380,6 +394,7 @@ impl Recursive {
                 }
                 self.per_node = true;
                 self.new_weight.fill(0.0);
+                self.on_last_sum.fill(0.0);
                 for i in 0..m {
                     let (w, l) = (self.weights[i], self.rates[i]);
                     let rows = i * n..(i + 1) * n;
@@ -392,10 +407,12 @@ impl Recursive {
                         a[j] = aj;
                         b[j] = bj;
                         self.new_weight[j] += bj;
+                        self.on_last_sum[j] += aj;
                     }
                 }
             }
         }
+        self.known_valid = false;
         Ok(())
     }
 
@@ -408,81 +425,112 @@ impl Recursive {
         }
     }
 
+    /// H = Σ_i (decay_i·I_i + on_last_i·last): what the last `advance` accumulated if the coefficients have not
+    /// changed since, else one pass over the terms.
     fn known_part(&self, out: &mut [f64]) {
         let n = self.n_nodes;
         assert_eq!(out.len(), n, "one output per node");
+        if self.known_valid {
+            out.copy_from_slice(&self.known_next);
+            return;
+        }
         out.fill(0.0);
         for i in 0..self.n_terms() {
             let state = &self.state[i * n..(i + 1) * n];
             if self.per_node {
                 let d = &self.decay[i * n..(i + 1) * n];
-                let a = &self.on_last[i * n..(i + 1) * n];
-                for ((((o, s), d), a), l) in out.iter_mut().zip(state).zip(d).zip(a).zip(&self.last) {
-                    *o += d * s + a * l;
+                for ((o, s), d) in out.iter_mut().zip(state).zip(d) {
+                    *o += d * s;
                 }
             } else {
-                let (d, a) = (self.decay[i], self.on_last[i]);
-                for ((o, s), l) in out.iter_mut().zip(state).zip(&self.last) {
-                    *o += d * s + a * l;
+                let d = self.decay[i];
+                for (o, s) in out.iter_mut().zip(state) {
+                    *o += d * s;
                 }
+            }
+        }
+        self.add_on_last(out);
+    }
+
+    /// out += Σ_i on_last_i · last, per node.
+    fn add_on_last(&self, out: &mut [f64]) {
+        if self.per_node {
+            for ((o, l), a) in out.iter_mut().zip(&self.last).zip(&self.on_last_sum) {
+                *o += a * l;
+            }
+        } else {
+            let a = self.on_last_sum[0];
+            for (o, l) in out.iter_mut().zip(&self.last) {
+                *o += a * l;
             }
         }
     }
 
+    /// Commit a step: every term advanced, and in the same pass the new I and the next step's known part.
     fn advance(&mut self, new_input: &[f64]) {
         let n = self.n_nodes;
         assert_eq!(new_input.len(), n, "one input per node");
         let stieltjes = self.form == Form::Stieltjes;
-        for i in 0..self.n_terms() {
+        let (sum, known) = (&mut self.sum_now, &mut self.known_next);
+        sum.fill(0.0);
+        known.fill(0.0);
+        for i in 0..self.rates.len() {
             let state = &mut self.state[i * n..(i + 1) * n];
+            let acc = sum.iter_mut().zip(known.iter_mut());
             if self.per_node {
                 let rows = i * n..(i + 1) * n;
                 let d = &self.decay[rows.clone()];
                 let b = &self.on_new[rows.clone()];
-                let it = state.iter_mut().zip(d).zip(b).zip(&self.last).zip(new_input);
+                let it = state.iter_mut().zip(d).zip(b).zip(&self.last).zip(new_input).zip(acc);
                 if stieltjes {
                     // b (f_new − f_last): the difference first, so that a small change of a
                     // large velocity keeps its digits.
-                    for ((((s, d), b), l), g) in it {
+                    for (((((s, d), b), l), g), (sm, kn)) in it {
                         *s = d * *s + b * (g - l);
+                        *sm += *s;
+                        *kn += d * *s;
                     }
                 } else {
                     let a = &self.on_last[rows];
-                    for (((((s, d), b), l), g), a) in it.zip(a) {
+                    for ((((((s, d), b), l), g), (sm, kn)), a) in it.zip(a) {
                         *s = d * *s + a * l + b * g;
+                        *sm += *s;
+                        *kn += d * *s;
                     }
                 }
             } else {
                 let (d, a, b) = (self.decay[i], self.on_last[i], self.on_new[i]);
-                let it = state.iter_mut().zip(&self.last).zip(new_input);
+                let it = state.iter_mut().zip(&self.last).zip(new_input).zip(acc);
                 if stieltjes {
-                    for ((s, l), g) in it {
+                    for (((s, l), g), (sm, kn)) in it {
                         *s = d * *s + b * (g - l);
+                        *sm += *s;
+                        *kn += d * *s;
                     }
                 } else {
-                    for ((s, l), g) in it {
+                    for (((s, l), g), (sm, kn)) in it {
                         *s = d * *s + a * l + b * g;
+                        *sm += *s;
+                        *kn += d * *s;
                     }
                 }
             }
         }
         self.last.copy_from_slice(new_input);
+        let mut known = std::mem::take(&mut self.known_next);
+        self.add_on_last(&mut known);
+        self.known_next = known;
+        self.known_valid = true;
     }
 
     fn current(&self, out: &mut [f64]) {
-        let n = self.n_nodes;
-        assert_eq!(out.len(), n, "one output per node");
-        out.fill(0.0);
-        for row in self.state.chunks_exact(n) {
-            for (o, s) in out.iter_mut().zip(row) {
-                *o += s;
-            }
-        }
+        assert_eq!(out.len(), self.n_nodes, "one output per node");
+        out.copy_from_slice(&self.sum_now);
     }
 
     fn current_at(&self, node: usize) -> f64 {
         assert!(node < self.n_nodes, "node {node} out of range");
-        (0..self.n_terms()).map(|i| self.state[i * self.n_nodes + node]).sum()
+        self.sum_now[node]
     }
 
     /// A constant input for all past times: I_i = 0 (Stieltjes) or w_i/(λ_i·scale)·g (value).
@@ -506,6 +554,10 @@ impl Recursive {
             }
         }
         self.last.copy_from_slice(input);
+        self.known_valid = false;
+        for j in 0..n {
+            self.sum_now[j] = (0..self.n_terms()).map(|i| self.state[i * n + j]).sum();
+        }
         Ok(())
     }
 }

@@ -29,6 +29,7 @@ use super::junction;
 use super::kelvin_voigt;
 use super::memory::Memory;
 use super::model::{Friction, HeartModel, Model, Wall};
+use super::multirate::Rates;
 use super::recorder::{Probe, Recorder, Recording};
 use super::state::{AorticValve, LeftVentricle, LumpedState, State};
 use super::terminal;
@@ -109,26 +110,42 @@ pub struct StepReport {
 
 /// The plan of one step (phase 1).
 #[derive(Debug, Clone, Copy)]
-struct StepPlan {
+pub(super) struct StepPlan {
     /// Time at the start and at the end of the step (s), and its length.
-    t: f64,
-    t_new: f64,
-    dt: f64,
-    at_beat_start: bool,
-    beat_completed: bool,
+    pub t: f64,
+    pub t_new: f64,
+    pub dt: f64,
+    pub at_beat_start: bool,
+    pub beat_completed: bool,
+    /// Substeps of the fast segments ([`super::multirate`]); 1 when the run is single-rate.
+    pub substeps: usize,
+}
+
+/// The Courant limits of the time-n state: the smallest dx/(|u| + c) over the slow and over the fast segments'
+/// nodes (s; infinite where there are none).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Limits {
+    pub slow: f64,
+    pub fast: f64,
 }
 
 /// The one-dimensional model stepped in time.
 pub struct Solver {
-    model: Model,
-    state: State,
+    pub(super) model: Model,
+    pub(super) state: State,
     /// Friction and wall memory of every node.
-    memory: Memory,
-    workspace: Workspace,
-    coupling: Coupling,
+    pub(super) memory: Memory,
+    pub(super) workspace: Workspace,
+    pub(super) coupling: Coupling,
+    /// Which segments take substeps, and their memory.
+    pub(super) rates: Rates,
+    /// The Courant limits of the present state, from the last step's scan (none after the state was set from
+    /// outside).
+    limits: Option<Limits>,
     /// The step used through the current beat: a whole number of steps per period, so that the memory terms'
-    /// coefficients are prepared once per beat.
+    /// coefficients are prepared once per beat; and the fast segments' substeps per step.
     beat_dt: f64,
+    beat_substeps: usize,
     steps: u64,
 }
 
@@ -199,15 +216,44 @@ impl Solver {
             },
             lumped,
         };
-        Solver {
+        let mut solver = Solver {
             workspace: Workspace::new(&model, &state),
             coupling: Coupling::new(&model, pv, p_pulmonary_veins),
             memory,
+            rates: Rates::single(&model),
+            limits: None,
             beat_dt: 0.0,
+            beat_substeps: 1,
             steps: 0,
             model,
             state,
+        };
+        if solver.model.options.multirate {
+            let limits = solver.segment_limits();
+            solver.rates = Rates::new(&solver.model, &limits, &solver.state.u, &ae);
         }
+        solver
+    }
+
+    /// Per segment, the smallest dx/(|u| + c) over its nodes at the present state (s).
+    fn segment_limits(&self) -> Vec<f64> {
+        let (m, s, st) = (&self.model, &self.state, &self.memory.step);
+        m.segments
+            .iter()
+            .map(|seg| {
+                (seg.offset..seg.offset + seg.nodes)
+                    .map(|i| {
+                        let c = m.law[i].wave_speed_of_state(s.p[i], s.a[i], st.creep_history_now[i]);
+                        seg.dx / (s.u[i].abs() + c)
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect()
+    }
+
+    /// The segments that take substeps (indices), empty when the run is single-rate.
+    pub fn fast_segments(&self) -> &[usize] {
+        self.rates.cluster.as_ref().map_or(&[], |c| &c.segments)
     }
 
     /// The model as built (the baroreflex's changes are in [`Solver::heart`] and the coupling, not here).
@@ -251,17 +297,26 @@ impl Solver {
         self.model.law[i].with_creep(st.creep_gain_now[i], st.creep_history_now[i])
     }
 
-    /// The Courant-limited time step (2.2.13) times the CFL factor.
+    /// The Courant-limited time step (2.2.13) times the CFL factor, over the slow segments (all of them in a
+    /// single-rate run).
     pub fn stable_dt(&self) -> f64 {
-        let m = &self.model;
-        let mut dt = f64::INFINITY;
-        for seg in &m.segments {
-            for i in seg.offset..seg.offset + seg.nodes {
-                let speed = self.state.u[i].abs() + self.law_now(i).wave_speed(self.state.p[i]);
-                dt = dt.min(seg.dx / speed);
+        self.model.options.cfl * self.current_limits().slow
+    }
+
+    /// The Courant limits of the present state: the last step's scan, or computed now.
+    fn current_limits(&self) -> Limits {
+        self.limits.unwrap_or_else(|| {
+            let per_segment = self.segment_limits();
+            let mut l = Limits { slow: f64::INFINITY, fast: f64::INFINITY };
+            for (s, x) in per_segment.into_iter().enumerate() {
+                if self.rates.segment_fast[s] {
+                    l.fast = l.fast.min(x);
+                } else {
+                    l.slow = l.slow.min(x);
+                }
             }
-        }
-        m.options.cfl * dt
+            l
+        })
     }
 
     /// Total blood volume (cm³): the tree (trapezoidal rule), the junctions' control volumes, the terminals' charge,
@@ -300,6 +355,7 @@ impl Solver {
 
     /// Mutable access to the state, to set up verification cases with their own initial conditions.
     pub fn state_mut(&mut self) -> &mut State {
+        self.limits = None;
         &mut self.state
     }
 
@@ -309,10 +365,13 @@ impl Solver {
         self.begin_step(&plan);
         self.outgoing_characteristics(plan.dt);
         let leaked = self.advance_interior(plan.dt);
-        let exchange = self.solve_boundaries(&plan, leaked)?;
+        let mut exchange = self.solve_boundaries(&plan, leaked)?;
+        if self.rates.cluster.is_some() {
+            exchange.venous_inflow += self.advance_fast(&plan)?;
+        }
         self.commit(plan.t_new);
         self.advance_loop(&plan, exchange);
-        self.check(plan.dt)?;
+        self.limits = Some(self.scan(plan.dt, plan.dt / plan.substeps as f64)?);
         Ok(StepReport { dt: plan.dt, beat_completed: plan.beat_completed })
     }
 
@@ -332,7 +391,8 @@ impl Solver {
         let (period, bs) = (heart.period, heart.beat_start);
         let t = self.state.t;
         let beat_end = bs + (((t - bs) / period + 1e-9).floor() + 1.0) * period;
-        let stable = self.stable_dt();
+        let limits = self.current_limits();
+        let stable = self.model.options.cfl * limits.slow;
         let phase = (t - bs) / period;
         let at_beat_start = (phase - (phase + 1e-9).floor()).abs() < 1e-9;
         if at_beat_start || self.beat_dt <= 0.0 || self.beat_dt > stable {
@@ -345,7 +405,16 @@ impl Solver {
             dt = beat_end - t;
         }
         let t_new = if beat_completed { beat_end } else { t + dt };
-        StepPlan { t, t_new, dt, at_beat_start, beat_completed }
+        // The fast segments' substeps: as few as their own Courant limit allows, re-planned with the step.
+        let mut substeps = 1;
+        if self.rates.cluster.is_some() {
+            let stable_fast = self.model.options.cfl * limits.fast;
+            if at_beat_start || self.beat_dt / self.beat_substeps as f64 > stable_fast {
+                self.beat_substeps = (self.beat_dt / (0.9 * stable_fast)).ceil().max(1.0) as usize;
+            }
+            substeps = self.beat_substeps;
+        }
+        StepPlan { t, t_new, dt, at_beat_start, beat_completed, substeps }
     }
 
     /// Before the step: the memory terms' coefficients for Δt, and in the reduced model (Section 4.3) the ventricle
@@ -363,14 +432,20 @@ impl Solver {
         let Solver { model: m, state, memory, workspace: w, coupling, .. } = self;
         let step = step_inputs(m, coupling, memory, dt);
         let old = NodeFields { u: &state.u, a: &state.a, p: &state.p };
-        for (jm, jw) in m.junctions.iter().zip(w.junctions.iter_mut()) {
+        let rates = &self.rates;
+        for (jn, (jm, jw)) in m.junctions.iter().zip(w.junctions.iter_mut()).enumerate() {
+            if rates.junction_fast[jn] {
+                continue;
+            }
             for (k, b) in jm.branches.iter().enumerate() {
                 let end = if k == 0 { End::Distal } else { End::Proximal };
                 jw.scratch.chars[k] = characteristic::outgoing(&step, b.segment, end, &old);
             }
         }
-        for (tm, ch) in m.terminals.iter().zip(w.terminal_chars.iter_mut()) {
-            *ch = characteristic::outgoing(&step, tm.segment, End::Distal, &old);
+        for (k, (tm, ch)) in m.terminals.iter().zip(w.terminal_chars.iter_mut()).enumerate() {
+            if !rates.terminal_fast[k] {
+                *ch = characteristic::outgoing(&step, tm.segment, End::Distal, &old);
+            }
         }
         w.root_char = characteristic::outgoing(&step, m.heart.segment, End::Proximal, &old);
     }
@@ -378,22 +453,14 @@ impl Solver {
     /// Phase 3: the interior nodes of every segment (and the Kelvin–Voigt wall's viscous step), and the leakage the
     /// tree loses over the step (cm³): interior nodes as the scheme removes it, end nodes by their half cells.
     fn advance_interior(&mut self, dt: f64) -> f64 {
-        let Solver { model: m, state, memory, workspace: w, coupling, .. } = self;
+        let Solver { model: m, state, memory, workspace: w, coupling, rates, .. } = self;
         let step = step_inputs(m, coupling, memory, dt);
         let old = NodeFields { u: &state.u, a: &state.a, p: &state.p };
-        let (phi, pv, p) = (step.phi, step.pv, old.p);
         let mut leaked = 0.0;
-        for (s, seg) in m.segments.iter().enumerate() {
-            let new = NodeFieldsMut { u: &mut w.u_new, a: &mut w.a_new, p: &mut w.p_new };
-            let ex = interior::advance_segment(&step, s, old, new, &mut w.interior);
-            w.interface_flux[s] = [ex.proximal_flux, ex.distal_flux];
-            if !m.wall_viscosity.is_empty() {
-                kelvin_voigt::advance_segment(m, s, dt, &mut w.u_new, &w.a_new, &mut w.viscous);
+        for s in 0..m.segments.len() {
+            if !rates.segment_fast[s] {
+                leaked += advance_segment_interior(&step, s, old, w);
             }
-            let lost = ex.leaked;
-            let ends = [seg.offset, seg.offset + seg.nodes - 1];
-            let half: f64 = ends.iter().map(|&i| 0.5 * seg.dx * dt * phi[i] * (p[i] - pv)).sum();
-            leaked += seg.multiplicity * (lost + half);
         }
         leaked
     }
@@ -412,7 +479,10 @@ impl Solver {
         let Solver { model: m, state, memory, workspace: w, coupling, .. } = self;
         let step = step_inputs(m, coupling, memory, dt);
         let old = NodeFields { u: &state.u, a: &state.a, p: &state.p };
-        for (jm, jw) in m.junctions.iter().zip(w.junctions.iter_mut()) {
+        for (jn, (jm, jw)) in m.junctions.iter().zip(w.junctions.iter_mut()).enumerate() {
+            if self.rates.junction_fast[jn] {
+                continue;
+            }
             for (k, b) in jm.branches.iter().enumerate() {
                 let (end, side) = if k == 0 { (End::Distal, 1) } else { (End::Proximal, 0) };
                 jw.scratch.cells[k] = HalfCell::new(&step, b.segment, end, w.interface_flux[b.segment][side], &old);
@@ -447,6 +517,9 @@ impl Solver {
         let old = NodeFields { u: &state.u, a: &state.a, p: &state.p };
         let mut outflow = 0.0;
         for (k, tm) in coupling.effectors.terminals.iter().enumerate() {
+            if self.rates.terminal_fast[k] {
+                continue;
+            }
             let i = tm.node;
             let cell = HalfCell::new(&step, tm.segment, End::Distal, w.interface_flux[tm.segment][1], &old);
             let law = step_law(m, &memory.step, i);
@@ -523,13 +596,20 @@ impl Solver {
         std::mem::swap(&mut state.p, &mut w.p_new);
         state.t = t_new;
         self.steps += 1;
-        // The elastic areas only feed the wall's creep: skip them for an elastic wall.
+        // The elastic areas only feed the wall's creep: skip them for an elastic wall. Every new area was made by
+        // the step's creep form, A = gain·Aᵉ + history, so Aᵉ follows from A without the tube law's exponential.
         if memory.has_creep() {
+            let st = &memory.step;
             for (i, ae) in w.elastic_area.iter_mut().enumerate() {
-                *ae = m.law[i].elastic_area(state.p[i]);
+                *ae = (state.a[i] - st.creep_history[i]) / st.creep_gain[i];
             }
         }
+        let _ = m;
         memory.end_step(&state.u, &w.elastic_area);
+        // The fast nodes' memory at time n+1 is their own memory's, not the tree's.
+        if let Some(c) = &self.rates.cluster {
+            c.scatter_present(&mut memory.step);
+        }
     }
 
     /// Phase 5: the loop, on its own clock; in the reduced model a reservoir at the constant venous pressure.
@@ -546,45 +626,78 @@ impl Solver {
         );
     }
 
-    /// Phase 6, divergence: NaN, non-positive area, pressure out of range, Courant number above 1.
-    fn check(&self, dt: f64) -> Result<(), SolverError> {
-        let m = &self.model;
-        let s = &self.state;
+    /// Phase 6, in one pass over the new state: divergence (NaN, non-positive area, pressure out of range,
+    /// supercritical flow, Courant number above 1 for the step each node took: `dt`, or `substep_dt` on the fast
+    /// segments) and the Courant limits the next step is planned with. The pass uses only comparisons, one
+    /// square root and one division per node; a node that fails is described by [`Solver::divergence`].
+    fn scan(&self, dt: f64, substep_dt: f64) -> Result<Limits, SolverError> {
+        let (m, s, st) = (&self.model, &self.state, &self.memory.step);
         let (p_lo, p_hi) = (mmhg_to_dyn_cm2(-50.0), mmhg_to_dyn_cm2(400.0));
+        let mut limits = Limits { slow: f64::INFINITY, fast: f64::INFINITY };
         for (sn, seg) in m.segments.iter().enumerate() {
+            let fast = self.rates.segment_fast[sn];
+            let step = if fast { substep_dt } else { dt };
+            let r = seg.offset..seg.offset + seg.nodes;
+            let (u, a, p, h, law) =
+                (&s.u[r.clone()], &s.a[r.clone()], &s.p[r.clone()], &st.creep_history_now[r.clone()], &m.law[r]);
+            // Largest (|u| + c)/dx over the segment; NaN anywhere makes `ok` false.
+            let mut max_speed = 0.0f64;
+            let mut ok = true;
             for j in 0..seg.nodes {
-                let i = seg.offset + j;
-                let what = if !(s.a[i] > 0.0) {
-                    Some(format!("the area became {:.4} cm²", s.a[i]))
-                } else if !s.u[i].is_finite() || !s.p[i].is_finite() {
-                    Some(format!("pressure {:.1} mmHg, velocity {} cm/s", dyn_cm2_to_mmhg(s.p[i]), s.u[i]))
-                } else if s.p[i] < p_lo || s.p[i] > p_hi {
-                    Some(format!("the pressure reached {:.1} mmHg (outside −50…400 mmHg)", dyn_cm2_to_mmhg(s.p[i])))
-                } else if s.u[i].abs() >= self.law_now(i).wave_speed(s.p[i]) {
-                    Some(format!(
-                        "the flow became supercritical: |u| = {:.1} cm/s reached the wave speed {:.1} cm/s",
-                        s.u[i].abs(),
-                        self.law_now(i).wave_speed(s.p[i])
-                    ))
-                } else {
-                    let courant = (s.u[i].abs() + self.law_now(i).wave_speed(s.p[i])) * dt / seg.dx;
-                    (courant > 1.0).then(|| format!("the Courant number reached {courant:.3} (> 1)"))
-                };
-                if let Some(what) = what {
-                    let _ = sn;
-                    return Err(SolverError::Diverged {
-                        time_s: s.t,
-                        what,
-                        segment_id: seg.id,
-                        segment_name: seg.name.clone(),
-                        node: j,
-                        nodes: seg.nodes,
-                        position_cm: j as f64 * seg.dx,
-                    });
-                }
+                let c = law[j].wave_speed_of_state(p[j], a[j], h[j]);
+                let speed = u[j].abs() + c;
+                ok &= a[j] > 0.0 && p[j] >= p_lo && p[j] <= p_hi && u[j].abs() < c;
+                max_speed = max_speed.max(speed);
+            }
+            let limit = seg.dx / max_speed;
+            if !ok || !(limit >= step) {
+                return Err(self.divergence(sn, step));
+            }
+            if fast {
+                limits.fast = limits.fast.min(limit);
+            } else {
+                limits.slow = limits.slow.min(limit);
             }
         }
-        Ok(())
+        Ok(limits)
+    }
+
+    /// What diverged on segment `sn`, whose nodes took steps of `dt`: the first node that fails, in the user's
+    /// units.
+    fn divergence(&self, sn: usize, dt: f64) -> SolverError {
+        let (seg, s) = (&self.model.segments[sn], &self.state);
+        let (p_lo, p_hi) = (mmhg_to_dyn_cm2(-50.0), mmhg_to_dyn_cm2(400.0));
+        let described = (0..seg.nodes).find_map(|j| {
+            let i = seg.offset + j;
+            let c = self.law_now(i).wave_speed(s.p[i]);
+            let what = if !(s.a[i] > 0.0) {
+                Some(format!("the area became {:.4} cm²", s.a[i]))
+            } else if !s.u[i].is_finite() || !s.p[i].is_finite() {
+                Some(format!("pressure {:.1} mmHg, velocity {} cm/s", dyn_cm2_to_mmhg(s.p[i]), s.u[i]))
+            } else if s.p[i] < p_lo || s.p[i] > p_hi {
+                Some(format!("the pressure reached {:.1} mmHg (outside −50…400 mmHg)", dyn_cm2_to_mmhg(s.p[i])))
+            } else if !(s.u[i].abs() < c) {
+                Some(format!(
+                    "the flow became supercritical: |u| = {:.1} cm/s reached the wave speed {:.1} cm/s",
+                    s.u[i].abs(),
+                    c
+                ))
+            } else {
+                let courant = (s.u[i].abs() + c) * dt / seg.dx;
+                (!(courant <= 1.0)).then(|| format!("the Courant number reached {courant:.3} (> 1)"))
+            };
+            what.map(|w| (j, w))
+        });
+        let (node, what) = described.unwrap_or_else(|| (0, "the wall's creep left no elastic area".to_string()));
+        SolverError::Diverged {
+            time_s: s.t,
+            what,
+            segment_id: seg.id,
+            segment_name: seg.name.clone(),
+            node,
+            nodes: seg.nodes,
+            position_cm: node as f64 * seg.dx,
+        }
     }
 
     /// Pressure (dyn/cm²), velocity (cm/s) and flow (cm³/s) at a probe, interpolated between nodes.
@@ -700,8 +813,27 @@ impl PeriodicSystem for Beats<'_> {
     }
 }
 
+/// Phase 3 for one segment: its interior nodes (and the Kelvin–Voigt wall's viscous step) from `old` into the
+/// workspace's new fields over the step `step`, its interface fluxes recorded; the leakage it loses over the step
+/// (cm³, all its copies): interior nodes as the scheme removes it, end nodes by their half cells at the old
+/// pressure.
+pub(super) fn advance_segment_interior(step: &StepInputs, s: usize, old: NodeFields, w: &mut Workspace) -> f64 {
+    let (m, dt) = (step.model, step.dt);
+    let seg = &m.segments[s];
+    let new = NodeFieldsMut { u: &mut w.u_new, a: &mut w.a_new, p: &mut w.p_new };
+    let ex = interior::advance_segment(step, s, old, new, &mut w.interior);
+    w.interface_flux[s] = [ex.proximal_flux, ex.distal_flux];
+    if !m.wall_viscosity.is_empty() {
+        kelvin_voigt::advance_segment(m, s, dt, &mut w.u_new, &w.a_new, &mut w.viscous);
+    }
+    let (phi, pv, p) = (step.phi, step.pv, old.p);
+    let ends = [seg.offset, seg.offset + seg.nodes - 1];
+    let half: f64 = ends.iter().map(|&i| 0.5 * seg.dx * dt * phi[i] * (p[i] - pv)).sum();
+    seg.multiplicity * (ex.leaked + half)
+}
+
 /// What one step reads besides the fields.
-fn step_inputs<'a>(model: &'a Model, coupling: &'a Coupling, memory: &'a Memory, dt: f64) -> StepInputs<'a> {
+pub(super) fn step_inputs<'a>(model: &'a Model, coupling: &'a Coupling, memory: &'a Memory, dt: f64) -> StepInputs<'a> {
     StepInputs { model, phi: &coupling.effectors.phi, pv: coupling.pv, dt, memory: &memory.step }
 }
 
@@ -729,12 +861,12 @@ fn implausibility(r: &RunResult, ventricle_drives: bool) -> Option<String> {
 
 /// The tube law of node i over the step in progress (area at the new time level, with the wall's creep).
 #[inline]
-fn step_law(m: &Model, st: &super::memory::StepMemory, i: usize) -> super::tube_law::TubeLaw {
+pub(super) fn step_law(m: &Model, st: &super::memory::StepMemory, i: usize) -> super::tube_law::TubeLaw {
     m.law[i].with_creep(st.creep_gain[i], st.creep_history[i])
 }
 
 /// A boundary that failed, with the time-n state of its end nodes in clinical units.
-fn boundary_failed(s: &State, boundary: String, nodes: &[usize]) -> SolverError {
+pub(super) fn boundary_failed(s: &State, boundary: String, nodes: &[usize]) -> SolverError {
     let list = |f: &dyn Fn(usize) -> String| nodes.iter().map(|&i| f(i)).collect::<Vec<_>>().join(", ");
     SolverError::BoundaryFailed {
         boundary,

@@ -31,6 +31,7 @@ pub(crate) mod junction;
 pub(crate) mod kelvin_voigt;
 pub(crate) mod memory;
 pub(crate) mod model;
+pub(crate) mod multirate;
 pub(crate) mod parameters;
 pub(crate) mod plausibility;
 pub(crate) mod recorder;

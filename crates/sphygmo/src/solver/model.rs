@@ -85,6 +85,9 @@ pub struct SolverOptions {
     /// The baroreflex (Section 2.5), off by default: its parameters and the probe whose beat-mean pressure it
     /// senses (the carotid sinus).
     pub baroreflex: Option<(crate::lumped::baroreflex::BaroreflexParams, super::recorder::Probe)>,
+    /// Multirate stepping ([`super::multirate`]): segments whose Courant limit is far below the rest of the tree's
+    /// take substeps instead of setting the global step. On by default; off reproduces single-rate stepping.
+    pub multirate: bool,
 }
 
 impl SolverOptions {
@@ -127,6 +130,7 @@ impl Default for SolverOptions {
             initial_pressure_mmhg: 90.0,
             circulation: crate::lumped::lumped_model::Circulation::Closed,
             baroreflex: None,
+            multirate: true,
         }
     }
 }

@@ -461,3 +461,51 @@ fn input_impedance_and_wave_separation_at_the_aortic_root() {
         sep.reflection_magnitude
     );
 }
+
+#[test]
+fn multirate_subcycles_the_short_segments_and_matches_single_rate_stepping() {
+    // The standard case's two 0.5 cm segments (anterior tibial, element 7; coeliac, element 21) would set the
+    // whole tree's step; with them subcycled the tree steps about 3.6 times less often. Same beats from the same
+    // state, single- and multirate: the site pressures agree to within a fraction of a mmHg, and blood is
+    // conserved to round-off either way.
+    let net = standard_case();
+    let options = SolverOptions { min_beats: 3, max_beats: 3, ..SolverOptions::default() };
+    let mut multi = standard_simulation(options.clone());
+    let ids: Vec<u32> = multi.fast_segments().iter().map(|&s| multi.model().segments[s].id).collect();
+    assert_eq!(ids, [7, 21], "the fast segments");
+    let mut single = standard_simulation(SolverOptions { multirate: false, ..options });
+    assert!(single.fast_segments().is_empty());
+    let (rm, rs) = (multi.run(&site_probes(&net), &mut ()).unwrap(), single.run(&site_probes(&net), &mut ()).unwrap());
+    let ratio = rs.steps as f64 / rm.steps as f64;
+    assert!(ratio > 3.0, "multirate takes {} steps, single-rate {}", rm.steps, rs.steps);
+    for (a, b) in rm.recording.traces.iter().zip(&rs.recording.traces) {
+        let (pa, pb) = (&a.pressure_mmhg, &b.pressure_mmhg);
+        assert_eq!(pa.len(), pb.len());
+        let worst = pa.iter().zip(pb).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        assert!(worst < 0.5, "{}: the waveforms differ by up to {worst:.3} mmHg", a.name);
+    }
+    for r in [&rm, &rs] {
+        assert!(r.volume_drift_ml.abs() < 1e-6, "volume drift {} ml", r.volume_drift_ml);
+    }
+}
+
+#[test]
+fn fast_segments_are_chosen_by_cost_and_never_include_the_root() {
+    use super::multirate::choose_fast_segments;
+    let sim = standard_simulation(SolverOptions::default());
+    let m = sim.model();
+    let n = m.segments.len();
+    // Equal limits: nothing to gain, single rate.
+    assert!(choose_fast_segments(m, &vec![1e-3; n]).is_empty());
+    // One segment 10 times stiffer than the rest: it alone is fast.
+    let mut limits = vec![1e-3; n];
+    limits[5] = 1e-4;
+    assert_eq!(choose_fast_segments(m, &limits), [5]);
+    // The root's segment stiffest: it would have to substep the heart, so no segment is fast.
+    let mut limits = vec![1e-3; n];
+    limits[m.heart.segment] = 1e-4;
+    assert!(choose_fast_segments(m, &limits).is_empty());
+    // A non-finite limit: single rate.
+    limits[m.heart.segment] = f64::NAN;
+    assert!(choose_fast_segments(m, &limits).is_empty());
+}

@@ -150,6 +150,20 @@ impl TubeLaw {
         }
     }
 
+    /// The instantaneous wave speed of a node whose state is pressure `p` and area `a` = gain·Aᵉ(p) + `history`:
+    /// the same value as [`TubeLaw::wave_speed`] of the law with that creep, c = ce·√(A/Aᵉ·gain) = ce·√(a/(a −
+    /// history)), without evaluating Aᵉ(p) (no exponential): the per-step Courant and divergence scan calls it at
+    /// every node. NaN or infinite where a ≤ history (no elastic area), which the scan reports.
+    #[inline]
+    pub fn wave_speed_of_state(&self, p: f64, a: f64, history: f64) -> f64 {
+        let ce = self.elastic_wave_speed(p);
+        if history == 0.0 {
+            ce
+        } else {
+            ce * (a / (a - history)).sqrt()
+        }
+    }
+
     /// Compliance per unit length ∂A/∂P.
     #[inline]
     pub fn area_compliance(&self, p: f64) -> f64 {
@@ -209,6 +223,12 @@ mod tests {
         assert_relative_eq!(v.wave_speed(p), 500.0 * (1.0 + j).sqrt(), max_relative = 1e-12);
         let w = l.with_creep(1.07, 0.3);
         assert_relative_eq!(w.pressure(w.area(p)), p, max_relative = 1e-12);
+        // The scan's form from the node's area agrees with the law's own.
+        for law in [v, w, l] {
+            let s = law.wave_speed_of_state(p, law.area(p), law.history);
+            assert_relative_eq!(s, law.wave_speed(p), max_relative = 1e-12);
+        }
+        assert!(!(v.wave_speed_of_state(p, 0.5 * v.history, v.history) > 0.0));
     }
 
     #[test]
