@@ -467,7 +467,27 @@ impl Recursive {
     }
 
     /// Commit a step: every term advanced, and in the same pass the new I and the next step's known part.
+    /// Compiled twice, for baseline x86-64 and for AVX2 (chosen at run time by the CPU's features, so the binary
+    /// runs on any x86-64); both do the same IEEE operations in the same order, so their results are identical.
     fn advance(&mut self, new_input: &[f64]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2, checked just above.
+                return unsafe { self.advance_avx2(new_input) };
+            }
+        }
+        self.advance_portable(new_input)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn advance_avx2(&mut self, new_input: &[f64]) {
+        self.advance_portable(new_input)
+    }
+
+    #[inline(always)]
+    fn advance_portable(&mut self, new_input: &[f64]) {
         let n = self.n_nodes;
         assert_eq!(new_input.len(), n, "one input per node");
         let stieltjes = self.form == Form::Stieltjes;

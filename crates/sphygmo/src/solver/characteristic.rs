@@ -59,18 +59,20 @@ pub fn outgoing(step: &StepInputs, s: usize, end: End, old: &NodeFields) -> Char
     };
     let li = model.law[i].with_creep(mem.creep_gain_now[i], mem.creep_history_now[i]);
     let lnb = model.law[nb].with_creep(mem.creep_gain_now[nb], mem.creep_history_now[nb]);
-    let c_end = li.wave_speed(p[i]);
+    // The wave speeds of the time-n state at the end and its neighbour (A = Aᵉ + creep history there).
+    let c_end = li.wave_speed_of_state(p[i], a[i], li.history);
+    let c_nb = lnb.wave_speed_of_state(p[nb], a[nb], lnb.history);
     // Speed of the characteristic at the end, then averaged with the foot's (2.3.34).
     let speed = |u: f64, c: f64| (u + sigma * c) * sigma; // positive toward the end
     let mut theta = (speed(u[i], c_end) * dt / seg.dx).clamp(0.0, 1.0);
     for _ in 0..2 {
         let uf = u[i] + theta * (u[nb] - u[i]);
-        let cf = li.wave_speed(p[i]) + theta * (lnb.wave_speed(p[nb]) - li.wave_speed(p[i]));
+        let cf = c_end + theta * (c_nb - c_end);
         theta = (0.5 * (speed(u[i], c_end) + speed(uf, cf)) * dt / seg.dx).clamp(0.0, 1.0);
     }
     let lerp = |x: &[f64]| x[i] + theta * (x[nb] - x[i]);
     let (uf, af, pf) = (lerp(u), lerp(a), lerp(p));
-    let cf = li.wave_speed(p[i]) + theta * (lnb.wave_speed(p[nb]) - li.wave_speed(p[i]));
+    let cf = c_end + theta * (c_nb - c_end);
     let phif = phi[i] + theta * (phi[nb] - phi[i]);
     // ∂A/∂x at constant pressure, from the two nodes' tube laws, oriented along +x.
     let da_dx = (li.area(pf) - lnb.area(pf)) / seg.dx * sigma;

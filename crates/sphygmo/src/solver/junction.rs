@@ -95,8 +95,7 @@ pub fn solve(
         jac[..m * m].fill(0.0);
         for k in 0..m {
             let b = &j.branches[k];
-            let ak = law[k].area(p[k]);
-            let dadp = law[k].area_compliance(p[k]);
+            let (ak, dadp) = law[k].area_and_compliance(p[k]);
             let sign = if k == 0 { -1.0 } else { b.count };
             res[0] += b.count * b.x * (ak - old_a[k]) / dt + sign * cells[k].face_flux(ak, dt);
             jac[k] = (b.count * b.x / dt + sign * cells[k].dflux_da(dt)) * dadp;
@@ -106,7 +105,7 @@ pub fn solve(
             let b = &j.branches[d];
             let ud = chars[d].velocity(p[d]);
             let dud = chars[d].du_dp();
-            let psi = (u0 * u0 * ud * ud + EPS_U.powi(4)).powf(0.25);
+            let psi = (u0 * u0 * ud * ud + EPS_U.powi(4)).sqrt().sqrt();
             let dpsi_du0 = 0.5 * u0 * ud * ud / psi.powi(3);
             let dpsi_dud = 0.5 * ud * u0 * u0 / psi.powi(3);
             let x0 = j.branches[0].x;

@@ -54,8 +54,7 @@ pub fn solve(
     let mut p = p_old;
     for _ in 0..30 {
         let u = ch.velocity(p);
-        let a = law.area(p);
-        let dadp = law.area_compliance(p);
+        let (a, dadp) = law.area_and_compliance(p);
         let x = x0 + g * cell.face_flux(a, dt);
         // P − Pv − X' = Z0·u·A.
         let r = p - pv - x - t.z0 * u * a;

@@ -164,6 +164,20 @@ impl TubeLaw {
         }
     }
 
+    /// Area and compliance per unit length at pressure `p`, ([`TubeLaw::area`], [`TubeLaw::area_compliance`])
+    /// from one evaluation of the elastic law: the boundary Newton iterations need both at every iterate.
+    #[inline]
+    pub fn area_and_compliance(&self, p: f64) -> (f64, f64) {
+        match self.kind {
+            LawKind::Exponential => {
+                let ge = self.gain * self.elastic_area(p);
+                let ce = self.elastic_wave_speed(p);
+                (ge + self.history, ge / (self.rho * ce * ce))
+            }
+            LawKind::Laplace => (self.area(p), self.area_compliance(p)),
+        }
+    }
+
     /// Compliance per unit length ∂A/∂P.
     #[inline]
     pub fn area_compliance(&self, p: f64) -> f64 {
@@ -203,6 +217,9 @@ mod tests {
         for b in [0.0, 2e-6] {
             let l = law(b);
             let p = 120.0 * 1333.22;
+            let (a, c) = l.with_creep(1.1, 0.2).area_and_compliance(p);
+            assert_relative_eq!(a, l.with_creep(1.1, 0.2).area(p), max_relative = 1e-14);
+            assert_relative_eq!(c, l.with_creep(1.1, 0.2).area_compliance(p), max_relative = 1e-14);
             let h = 10.0;
             let dadp = (l.area(p + h) - l.area(p - h)) / (2.0 * h);
             let c = (l.area(p) / (l.rho * dadp)).sqrt();
