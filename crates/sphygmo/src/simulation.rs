@@ -24,8 +24,9 @@
 
 use crate::analysis::hemodynamics::{summarize, Hemodynamics, SiteSummary};
 use crate::lumped::baroreflex::BaroreflexParams;
-use crate::lumped::Circulation;
+use crate::lumped::{Circulation, LumpedModel, LumpedOptions};
 use crate::network::{column_prefix, Network, RESERVED_COLUMN_PREFIXES};
+use crate::solver::state::WarmStart;
 use crate::solver::{
     BeatObserver, Friction, MemoryKind, Model, ParameterError, Parameters, Probe, Recording, RunResult, SolverError,
     SolverOptions, Wall, PARAMETERS,
@@ -94,6 +95,10 @@ pub struct SimulationBuilder<'n> {
     sites: bool,
     probes: Vec<Probe>,
     reduced_edv_ml: Option<f64>,
+    /// Whether the caller chose the initial pressure; if not, the reduced model starts where its 0-D counterpart's
+    /// periodic state starts a beat ([`LumpedModel::reduced_start_pressure_mmhg`]).
+    initial_pressure_given: bool,
+    warm_start: bool,
     baroreflex_set_point_mmhg: Option<f64>,
 }
 
@@ -204,6 +209,8 @@ impl Simulation {
             sites: true,
             probes: Vec::new(),
             reduced_edv_ml: None,
+            initial_pressure_given: false,
+            warm_start: true,
             baroreflex_set_point_mmhg: None,
         }
     }
@@ -302,8 +309,17 @@ impl<'n> SimulationBuilder<'n> {
     }
 
     /// The uniform arterial pressure the run starts from (mmHg, default 90).
+    /// Whether a closed-circulation run starts with its blood distributed as the 0-D model's periodic state (on by
+    /// default): the same blood volume and the same periodic state, in fewer beats. Off: the uniform start of
+    /// Section 2.6.
+    pub fn warm_start(mut self, enabled: bool) -> Self {
+        self.warm_start = enabled;
+        self
+    }
+
     pub fn initial_pressure_mmhg(mut self, p: f64) -> Self {
         self.options.initial_pressure_mmhg = p;
+        self.initial_pressure_given = true;
         self
     }
 
@@ -357,6 +373,8 @@ impl<'n> SimulationBuilder<'n> {
             sites,
             probes: extra,
             reduced_edv_ml,
+            initial_pressure_given,
+            warm_start,
             baroreflex_set_point_mmhg,
         } = self;
         if let Some(e) = parameter_error {
@@ -403,6 +421,9 @@ impl<'n> SimulationBuilder<'n> {
             }
             check_edv(edv, &parameters)?;
             options.circulation = Circulation::Reduced { edv_ml: edv };
+            if !initial_pressure_given {
+                options.initial_pressure_mmhg = reduced_start_pressure(network, &parameters, edv);
+            }
         }
         if let Some(set_point) = baroreflex_set_point_mmhg {
             if !ventricle {
@@ -415,9 +436,30 @@ impl<'n> SimulationBuilder<'n> {
                 probes.iter().find(|p| p.name == "carotid").or(probes.first()).cloned().ok_or(ConfigError::NoSensor)?;
             options.baroreflex = Some((BaroreflexParams::davis(set_point), sensor));
         }
+        if warm_start && ventricle && options.circulation == Circulation::Closed {
+            options.warm_start = closed_warm_start(network, &parameters, options.initial_pressure_mmhg);
+        }
         let model = Model::new(network, &parameters, options);
         Ok(Simulation { solver: crate::solver::Solver::new(model), probes, parameters, ventricle })
     }
+}
+
+/// The closed circulation's 0-D periodic state at a beat's start, from the uniform start at
+/// `initial_pressure_mmhg` (so with the same blood volume), for the distributed run to start from; `None` if the 0-D
+/// run fails or does not settle (the run then starts uniform).
+fn closed_warm_start(network: &Network, parameters: &Parameters, initial_pressure_mmhg: f64) -> Option<WarmStart> {
+    let mut lumped = LumpedModel::new(network, parameters).ok()?;
+    let options = LumpedOptions { initial_pressure_mmhg, steady_tolerance: 1e-3, ..LumpedOptions::default() };
+    let r = lumped.run_to_steady_state(&options).ok()?;
+    r.converged.then(|| lumped.beat_start_state()).flatten()
+}
+
+/// Where the reduced model filled to `edv_ml` starts its arteries (mmHg): its 0-D counterpart's beat-start pressure
+/// ([`LumpedModel::reduced_start_pressure_mmhg`]) within the allowed initial pressures, else the default.
+pub(crate) fn reduced_start_pressure(network: &Network, parameters: &Parameters, edv_ml: f64) -> f64 {
+    LumpedModel::reduced_start_pressure_mmhg(network, parameters, edv_ml)
+        .map(|p| p.clamp(INITIAL_PRESSURE_RANGE_MMHG.0, INITIAL_PRESSURE_RANGE_MMHG.1))
+        .unwrap_or(SolverOptions::default().initial_pressure_mmhg)
 }
 
 /// The reduced model's EDV in its range, and above the ventricle's zero-pressure volume.

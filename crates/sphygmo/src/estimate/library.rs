@@ -683,7 +683,10 @@ pub fn run_point(
     let outcome = match model_parameters(network, base, &point) {
         Err(e) => RunOutcome::Failed { reason: e.to_string() },
         Ok((params, edv_ml)) => {
-            let model = Model::new(network, &params, physics.solver_options(edv_ml));
+            let mut options = physics.solver_options(edv_ml);
+            // Start where the 0-D reduced circulation's periodic state starts a beat: fewer beats to the same state.
+            options.initial_pressure_mmhg = crate::simulation::reduced_start_pressure(network, &params, edv_ml);
+            let model = Model::new(network, &params, options);
             let mut sim = Solver::new(model);
             let probes = site_probes(network);
             match sim.run(&probes, &mut ()) {

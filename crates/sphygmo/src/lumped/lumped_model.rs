@@ -665,6 +665,34 @@ impl LumpedModel {
         })
     }
 
+    /// The state the last beat ended in, which is the next beat's start, for a distributed run of the closed
+    /// circulation to start from ([`crate::solver::SolverOptions::warm_start`]). `None` for the reduced model.
+    pub fn beat_start_state(&self) -> Option<crate::solver::state::WarmStart> {
+        matches!(self.circulation, Circulation::Closed).then(|| crate::solver::state::WarmStart {
+            arterial_pressure: self.y[V_ART] / self.compliance,
+            lv_volume: self.y[V_LV],
+            lumped: LumpedState {
+                venous: self.y[VEN],
+                right_ventricle: self.y[RV],
+                pulmonary_arteries: self.y[PA],
+                pulmonary_veins: self.y[PV],
+            },
+        })
+    }
+
+    /// Where the distributed reduced model (Section 4.3) can start its arteries (mmHg, uniform): the arterial
+    /// pressure at a beat's start in the periodic state of the same reduced circulation in 0-D. The reduced model
+    /// drains to a fixed venous pressure and refills to a fixed EDV, so its periodic state does not depend on where
+    /// it starts; a start near it only saves the beats the windkessels would take to charge from the default 90
+    /// mmHg (the library's points reach mean pressures from 50 to 90 mmHg). `None` if the 0-D run fails or does
+    /// not settle, and the caller keeps its default.
+    pub fn reduced_start_pressure_mmhg(network: &Network, params: &Parameters, edv_ml: f64) -> Option<f64> {
+        let mut m = LumpedModel::reduced(network, params, edv_ml).ok()?;
+        let r = m.run_to_steady_state(&LumpedOptions { steady_tolerance: 1e-3, ..LumpedOptions::default() }).ok()?;
+        let p = *r.beat.arterial_pressure_mmhg.first()?;
+        (r.converged && p.is_finite()).then_some(p)
+    }
+
     /// The zero-error effector values of this model, for a [`Baroreflex`].
     pub fn reflex_baseline(&self) -> ReflexBaseline {
         ReflexBaseline {

@@ -154,8 +154,34 @@ impl Solver {
     /// scaled to that pressure, the ventricles filled to their diastolic pressure-volume relation, the venous
     /// pressure `pv`.
     pub fn new(model: Model) -> Solver {
+        let warm = model.options.warm_start.filter(|_| {
+            model.lumped.is_some()
+                && matches!(model.inlet, Inlet::Ventricle)
+                && model.options.circulation == Circulation::Closed
+        });
+        let p_uniform = mmhg_to_dyn_cm2(model.options.initial_pressure_mmhg);
+        let Some(warm) = warm else {
+            return Solver::started_at(model, p_uniform);
+        };
+        // The blood volume of the uniform start, distributed as the 0-D periodic state: the arteries at its
+        // pressure, the ventricle and the loop at its volumes, the veins holding the difference.
+        let blood_volume = Solver::started_at(model.clone(), p_uniform).blood_volume();
+        let mut solver = Solver::started_at(model, warm.arterial_pressure);
+        let h = &solver.model.heart;
+        solver.state.lv.volume = warm.lv_volume;
+        solver.state.lv.pressure = heart::ventricular_pressure(&h.left, h.left.e_min, warm.lv_volume, 0.0, h.pth);
+        solver.state.lumped = warm.lumped;
+        solver.state.lumped.venous += blood_volume - solver.blood_volume();
+        let l = solver.model.lumped.as_ref().expect("checked above");
+        let pressures = lumped_loop::pressures(l, h, &solver.state.lumped, 0.0);
+        solver.coupling.pv = pressures.venous;
+        solver.coupling.p_pulmonary_veins = pressures.pulmonary_veins;
+        solver
+    }
+
+    /// A solver with its arteries at the uniform pressure `p_init` (dyn/cm²), see [`Solver::new`].
+    fn started_at(model: Model, p_init: f64) -> Solver {
         let n = model.node_count();
-        let p_init = mmhg_to_dyn_cm2(model.options.initial_pressure_mmhg);
         let pv = model.pv_initial;
         // Flows at 90 mmHg: the reference (Murray) flows, scaled by the run's actual terminal resistance.
         let flow_scale = model

@@ -88,6 +88,9 @@ pub struct SolverOptions {
     /// Multirate stepping ([`super::multirate`]): segments whose Courant limit is far below the rest of the tree's
     /// take substeps instead of setting the global step. On by default; off reproduces single-rate stepping.
     pub multirate: bool,
+    /// A closed circulation's start distributed as its 0-D periodic state ([`super::state::WarmStart`]); the
+    /// blood volume stays the one `initial_pressure_mmhg` defines. None: the uniform start.
+    pub warm_start: Option<super::state::WarmStart>,
 }
 
 impl SolverOptions {
@@ -131,6 +134,7 @@ impl Default for SolverOptions {
             circulation: crate::lumped::lumped_model::Circulation::Closed,
             baroreflex: None,
             multirate: true,
+            warm_start: None,
         }
     }
 }

@@ -27,7 +27,7 @@ pub struct LeftVentricle {
 }
 
 /// Lumped venous and pulmonary loop: compartment volumes (cm³) above zero-pressure volume (2.4.1)–(2.4.4).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LumpedState {
     pub venous: f64,
     pub right_ventricle: f64,
@@ -46,5 +46,19 @@ pub struct State {
     /// Per terminal: pressure across its compliance, Pc − Pv (dyn/cm²), (2.3.41).
     pub terminal_charge: Vec<f64>,
     pub lv: LeftVentricle,
+    pub lumped: LumpedState,
+}
+
+/// Where a closed-circulation run starts its blood: the periodic state of the same circulation in 0-D at a beat's
+/// start (from [`crate::lumped::LumpedModel::beat_start_state`]). The solver keeps the blood volume its
+/// `initial_pressure_mmhg` fill defines and only distributes it as this state does (the veins take the
+/// difference), so the periodic state it reaches is the same, in fewer beats.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WarmStart {
+    /// The arteries' pressure (dyn/cm², uniform over the tree).
+    pub arterial_pressure: f64,
+    /// The left ventricle's volume (cm³).
+    pub lv_volume: f64,
+    /// The loop's compartments.
     pub lumped: LumpedState,
 }

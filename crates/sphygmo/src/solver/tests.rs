@@ -509,3 +509,34 @@ fn fast_segments_are_chosen_by_cost_and_never_include_the_root() {
     limits[m.heart.segment] = f64::NAN;
     assert!(choose_fast_segments(m, &limits).is_empty());
 }
+
+#[test]
+fn a_warm_start_keeps_the_blood_volume_and_reaches_the_same_periodic_state_sooner() {
+    // The closed circulation started with its blood distributed as the 0-D model's periodic state: the same
+    // blood volume as the uniform start at 90 mmHg, fewer beats, and the same periodic state.
+    use crate::lumped::{LumpedModel, LumpedOptions};
+    let net = standard_case();
+    let params = Parameters::nominal(&net);
+    let mut lumped = LumpedModel::new(&net, &params).unwrap();
+    assert!(lumped.run_to_steady_state(&LumpedOptions::default()).unwrap().converged);
+    let warm = lumped.beat_start_state().expect("a closed circulation");
+    let cold = standard_steady_state();
+    let options = SolverOptions { warm_start: Some(warm), ..SolverOptions::default() };
+    let mut sim = Solver::new(Model::new(&net, &params, options));
+    let uniform = standard_simulation(SolverOptions::default());
+    assert!(
+        (sim.blood_volume() - uniform.blood_volume()).abs() < 1e-9 * uniform.blood_volume(),
+        "warm {} ml, uniform {} ml",
+        sim.blood_volume(),
+        uniform.blood_volume()
+    );
+    let r = sim.run(&site_probes(&net), &mut ()).unwrap();
+    assert!(r.converged && r.beats < cold.result.beats, "{} beats warm, {} cold", r.beats, cold.result.beats);
+    assert!(r.volume_drift_ml.abs() < 1e-6);
+    // The cold run stops at 0.5 % of pulse pressure beat to beat, still settling by about as much again: the two
+    // agree to that.
+    for (a, b) in r.recording.traces.iter().zip(&cold.result.recording.traces) {
+        let worst = a.pressure_mmhg.iter().zip(&b.pressure_mmhg).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        assert!(worst < 1.0, "{}: {worst:.3} mmHg apart", a.name);
+    }
+}
