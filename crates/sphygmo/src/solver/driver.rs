@@ -657,26 +657,13 @@ impl Solver {
     /// segments) and the Courant limits the next step is planned with. The pass uses only comparisons, one
     /// square root and one division per node; a node that fails is described by [`Solver::divergence`].
     fn scan(&self, dt: f64, substep_dt: f64) -> Result<Limits, SolverError> {
-        let (m, s, st) = (&self.model, &self.state, &self.memory.step);
-        let (p_lo, p_hi) = (mmhg_to_dyn_cm2(-50.0), mmhg_to_dyn_cm2(400.0));
+        let m = &self.model;
         let mut limits = Limits { slow: f64::INFINITY, fast: f64::INFINITY };
-        for (sn, seg) in m.segments.iter().enumerate() {
+        for (sn, _) in m.segments.iter().enumerate() {
             let fast = self.rates.segment_fast[sn];
             let step = if fast { substep_dt } else { dt };
-            let r = seg.offset..seg.offset + seg.nodes;
-            let (u, a, p, h, law) =
-                (&s.u[r.clone()], &s.a[r.clone()], &s.p[r.clone()], &st.creep_history_now[r.clone()], &m.law[r]);
-            // Largest (|u| + c)/dx over the segment; NaN anywhere makes `ok` false.
-            let mut max_speed = 0.0f64;
-            let mut ok = true;
-            for j in 0..seg.nodes {
-                let c = law[j].wave_speed_of_state(p[j], a[j], h[j]);
-                let speed = u[j].abs() + c;
-                ok &= a[j] > 0.0 && p[j] >= p_lo && p[j] <= p_hi && u[j].abs() < c;
-                max_speed = max_speed.max(speed);
-            }
-            let limit = seg.dx / max_speed;
-            if !ok || !(limit >= step) {
+            let limit = self.segment_courant_limit(sn);
+            if !(limit >= step) {
                 return Err(self.divergence(sn, step));
             }
             if fast {
@@ -686,6 +673,65 @@ impl Solver {
             }
         }
         Ok(limits)
+    }
+
+    /// Segment `sn`'s Courant limit dx / max(|u| + c) at the present state (s), or NaN if any of its nodes
+    /// diverged (non-positive area, pressure outside −50…400 mmHg, supercritical flow, NaN anywhere). Compiled
+    /// for baseline x86-64 and for AVX2, chosen at run time.
+    fn segment_courant_limit(&self, sn: usize) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2, checked just above.
+                return unsafe { self.segment_courant_limit_avx2(sn) };
+            }
+        }
+        self.segment_courant_limit_by_law(sn)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn segment_courant_limit_avx2(&self, sn: usize) -> f64 {
+        self.segment_courant_limit_by_law(sn)
+    }
+
+    #[inline(always)]
+    fn segment_courant_limit_by_law(&self, sn: usize) -> f64 {
+        use super::tube_law::{Exponential, Laplace, LawKind, Mixed};
+        let creep = self.memory.has_creep() || self.rates.cluster.as_ref().is_some_and(|c| c.memory.has_creep());
+        match (self.model.law_arrays.uniform, creep) {
+            (Some(LawKind::Exponential), true) => self.courant_limit::<Exponential, true>(sn),
+            (Some(LawKind::Exponential), false) => self.courant_limit::<Exponential, false>(sn),
+            (Some(LawKind::Laplace), true) => self.courant_limit::<Laplace, true>(sn),
+            (Some(LawKind::Laplace), false) => self.courant_limit::<Laplace, false>(sn),
+            (None, _) => self.courant_limit::<Mixed, true>(sn),
+        }
+    }
+
+    #[inline(always)]
+    fn courant_limit<L: super::tube_law::ElasticLaw, const CREEP: bool>(&self, sn: usize) -> f64 {
+        let (m, s, st) = (&self.model, &self.state, &self.memory.step);
+        let seg = &m.segments[sn];
+        let (p_lo, p_hi) = (mmhg_to_dyn_cm2(-50.0), mmhg_to_dyn_cm2(400.0));
+        let r = seg.offset..seg.offset + seg.nodes;
+        let (u, a, p, h) = (&s.u[r.clone()], &s.a[r.clone()], &s.p[r.clone()], &st.creep_history_now[r.clone()]);
+        let law = m.law_arrays.slice(r);
+        // Largest (|u| + c) over the segment, and whether every node is sound (NaN anywhere makes it false).
+        let mut max_speed = 0.0f64;
+        let mut sound = true;
+        for j in 0..seg.nodes {
+            let ce = L::elastic_wave_speed(&law, j, p[j]);
+            // With creep, the instantaneous speed: ce·√(A/Aᵉ) (see `TubeLaw::wave_speed_of_state`).
+            let c = if CREEP { ce * (a[j] / (a[j] - h[j])).sqrt() } else { ce };
+            let speed = u[j].abs() + c;
+            sound &= a[j] > 0.0 && p[j] >= p_lo && p[j] <= p_hi && u[j].abs() < c;
+            max_speed = max_speed.max(speed);
+        }
+        if sound {
+            seg.dx / max_speed
+        } else {
+            f64::NAN
+        }
     }
 
     /// What diverged on segment `sn`, whose nodes took steps of `dt`: the first node that fails, in the user's

@@ -10,6 +10,7 @@
 
 use super::fields::{NodeFields, NodeFieldsMut, StepInputs};
 use super::model::Model;
+use super::tube_law::{ElasticLaw, Exponential, Laplace, LawKind, Mixed};
 
 /// Scratch for one segment's predictor, sized for the longest segment.
 #[derive(Debug, Clone)]
@@ -45,8 +46,54 @@ pub struct InteriorExchange {
 }
 
 /// Advance the interior of segment `s` over the step `step`, from the time-n fields `old` into `new` (nodes
-/// 1..n−2 of the segment only).
+/// 1..n−2 of the segment only). One loop per kind of tube law ([`ElasticLaw`]), each compiled for baseline x86-64
+/// and for AVX2 and chosen at run time (the same IEEE operations in the same order either way).
 pub fn advance_segment(
+    step: &StepInputs,
+    s: usize,
+    old: NodeFields,
+    new: NodeFieldsMut,
+    scratch: &mut InteriorScratch,
+) -> InteriorExchange {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { advance_segment_avx2(step, s, old, new, scratch) };
+        }
+    }
+    advance_segment_by_law(step, s, old, new, scratch)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn advance_segment_avx2(
+    step: &StepInputs,
+    s: usize,
+    old: NodeFields,
+    new: NodeFieldsMut,
+    scratch: &mut InteriorScratch,
+) -> InteriorExchange {
+    advance_segment_by_law(step, s, old, new, scratch)
+}
+
+#[inline(always)]
+fn advance_segment_by_law(
+    step: &StepInputs,
+    s: usize,
+    old: NodeFields,
+    new: NodeFieldsMut,
+    scratch: &mut InteriorScratch,
+) -> InteriorExchange {
+    match step.model.law_arrays.uniform {
+        Some(LawKind::Exponential) => advance::<Exponential>(step, s, old, new, scratch),
+        Some(LawKind::Laplace) => advance::<Laplace>(step, s, old, new, scratch),
+        None => advance::<Mixed>(step, s, old, new, scratch),
+    }
+}
+
+#[inline(always)]
+fn advance<L: ElasticLaw>(
     step: &StepInputs,
     s: usize,
     old: NodeFields,
@@ -59,38 +106,52 @@ pub fn advance_segment(
     let (o, n) = (seg.offset, seg.nodes);
     let r = dt / seg.dx;
     let inv_rho = 1.0 / model.rho;
-    let law = &model.law[o..o + n];
+    let law = model.law_arrays.slice(o..o + n);
     let phi = &phi[o..o + n];
     let (u, a, p) = (&old.u[o..o + n], &old.a[o..o + n], &old.p[o..o + n]);
     let (pu, pa, pp) = (&mut scratch.u[..n], &mut scratch.a[..n], &mut scratch.p[..n]);
     let (i_now, i_known, i_weight) =
         (&mem.friction_now[o..o + n], &mem.friction_known[o..o + n], &mem.friction_weight[o..o + n]);
     let (gain, hist) = (&mem.creep_gain[o..o + n], &mem.creep_history[o..o + n]);
+    let (u_new, a_new, p_new) = (&mut u_new[o..o + n], &mut a_new[o..o + n], &mut p_new[o..o + n]);
+
+    // The loops below are elementwise (no reduction, no early exit), so that they vectorize.
+    let (pi_mu, steady, rho) = (std::f64::consts::PI * model.mu, model.friction_steady_factor, model.rho);
+    // Friction F = πμ(k·u + 4I)/(ρA) (2.2.25), as `friction`, with the constants hoisted.
+    let friction = |u: f64, a: f64, conv: f64| pi_mu * (steady * u + 4.0 * conv) / (rho * a);
+    let (u, a, p, phi) = (&u[..n], &a[..n], &p[..n], &phi[..n]);
+    let (i_now, i_known, i_weight, gain, hist) = (&i_now[..n], &i_known[..n], &i_weight[..n], &gain[..n], &hist[..n]);
 
     // Predictor, nodes 0..n−2 (forward differences).
     for j in 0..n - 1 {
         let b_here = 0.5 * u[j] * u[j] + p[j] * inv_rho;
         let b_next = 0.5 * u[j + 1] * u[j + 1] + p[j + 1] * inv_rho;
-        let f = friction(model, u[j], a[j], i_now[j]);
+        let f = friction(u[j], a[j], i_now[j]);
         let psi = phi[j] * (p[j] - pv);
         pu[j] = u[j] - r * (b_next - b_here) - dt * f;
         pa[j] = a[j] - r * (u[j + 1] * a[j + 1] - u[j] * a[j]) - dt * psi;
-        pp[j] = law[j].with_creep(gain[j], hist[j]).pressure(pa[j]);
+        pp[j] = L::pressure(&law, j, (pa[j] - hist[j]) / gain[j]);
     }
     // Corrector, interior nodes 1..n−2 (backward differences on the predicted values).
-    let mut leaked = 0.0;
+    let (pu, pa, pp) = (&pu[..n], &pa[..n], &pp[..n]);
     for j in 1..n - 1 {
         let b_here = 0.5 * pu[j] * pu[j] + pp[j] * inv_rho;
         let b_prev = 0.5 * pu[j - 1] * pu[j - 1] + pp[j - 1] * inv_rho;
-        let f = friction(model, pu[j], pa[j], i_known[j] + i_weight[j] * pu[j]);
+        let f = friction(pu[j], pa[j], i_known[j] + i_weight[j] * pu[j]);
         let psi_pred = phi[j] * (pp[j] - pv);
-        let psi_now = phi[j] * (p[j] - pv);
         let un = 0.5 * (u[j] + pu[j] - r * (b_here - b_prev) - dt * f);
         let an = 0.5 * (a[j] + pa[j] - r * (pu[j] * pa[j] - pu[j - 1] * pa[j - 1]) - dt * psi_pred);
-        u_new[o + j] = un;
-        a_new[o + j] = an;
-        p_new[o + j] = law[j].with_creep(gain[j], hist[j]).pressure(an);
-        leaked += 0.5 * dt * (psi_now + psi_pred) * seg.dx;
+        u_new[j] = un;
+        a_new[j] = an;
+        p_new[j] = L::pressure(&law, j, (an - hist[j]) / gain[j]);
+    }
+    // The volume the interior nodes leak, as the scheme removes it (most segments do not leak).
+    let mut leaked = 0.0;
+    if phi[1..n - 1].iter().any(|&x| x != 0.0) {
+        for j in 1..n - 1 {
+            let (psi_now, psi_pred) = (phi[j] * (p[j] - pv), phi[j] * (pp[j] - pv));
+            leaked += 0.5 * dt * (psi_now + psi_pred) * seg.dx;
+        }
     }
     InteriorExchange {
         leaked,

@@ -261,6 +261,8 @@ pub struct Model {
     pub segments: Vec<SegmentModel>,
     /// Per node: tube law, leakage coefficient Φ (cm⁴/(dyn·s)), and the segment it belongs to.
     pub law: Vec<TubeLaw>,
+    /// The same laws as arrays, for the per-node loops.
+    pub law_arrays: super::tube_law::LawArrays,
     pub phi: Vec<f64>,
     pub node_segment: Vec<usize>,
     /// Per node: the mean flow at the reference state (cm³/s), used for the initial state.
@@ -439,6 +441,7 @@ impl Model {
             p_ref,
             pv_initial: mmhg_to_dyn_cm2(params.pv_mmhg),
             segments,
+            law_arrays: super::tube_law::LawArrays::new(&law),
             law,
             phi,
             node_segment,

@@ -191,6 +191,145 @@ impl TubeLaw {
     }
 }
 
+/// The tube laws of every node as plain arrays (struct of arrays), for the loops that visit every node every step
+/// (the interior scheme, the divergence and Courant scan): no 80-byte [`TubeLaw`] per node and, when the whole tree
+/// follows one kind of law (every network sphygmo builds does), no match on the kind per node, so that those loops
+/// vectorize. The same arithmetic as [`TubeLaw`]'s, so the results are identical.
+#[derive(Debug, Clone, Default)]
+pub struct LawArrays {
+    /// Per node, its kind of law; and the one kind all follow, if they do.
+    pub kinds: Vec<LawKind>,
+    pub uniform: Option<LawKind>,
+    pub p0: Vec<f64>,
+    /// Exponential law: ρc0², A0 and b. Laplace law: β, √A0 and 0.
+    pub scale: Vec<f64>,
+    pub reference: Vec<f64>,
+    pub b: Vec<f64>,
+    /// The elastic wave speed as an affine function of P − P0: ce = speed0 + slope·(P − P0) (exponential law: c0
+    /// and c0·b), or ce² = speed0 + slope·(P − P0) (Laplace law: β√A0/(2ρ) and 1/(2ρ)).
+    pub speed0: Vec<f64>,
+    pub slope: Vec<f64>,
+}
+
+impl LawArrays {
+    pub fn new(laws: &[TubeLaw]) -> LawArrays {
+        let kinds: Vec<LawKind> = laws.iter().map(|l| l.kind).collect();
+        let first = kinds.first().copied().unwrap_or_default();
+        let uniform = kinds.iter().all(|&k| k == first).then_some(first);
+        let col = |exp: &dyn Fn(&TubeLaw) -> f64, lap: &dyn Fn(&TubeLaw) -> f64| {
+            laws.iter()
+                .map(|l| match l.kind {
+                    LawKind::Exponential => exp(l),
+                    LawKind::Laplace => lap(l),
+                })
+                .collect::<Vec<f64>>()
+        };
+        LawArrays {
+            uniform,
+            p0: laws.iter().map(|l| l.p0).collect(),
+            scale: col(&|l| l.rho * l.c0 * l.c0, &|l| l.beta),
+            reference: col(&|l| l.a0, &|l| l.sqrt_a0),
+            b: col(&|l| l.b, &|_| 0.0),
+            speed0: col(&|l| l.c0, &|l| l.beta * l.sqrt_a0 / (2.0 * l.rho)),
+            slope: col(&|l| l.c0 * l.b, &|l| 1.0 / (2.0 * l.rho)),
+            kinds,
+        }
+    }
+}
+
+impl LawArrays {
+    /// The laws of nodes `r` (one segment's), indexed from 0.
+    pub fn slice(&self, r: std::ops::Range<usize>) -> LawSlice<'_> {
+        LawSlice {
+            kinds: &self.kinds[r.clone()],
+            p0: &self.p0[r.clone()],
+            scale: &self.scale[r.clone()],
+            reference: &self.reference[r.clone()],
+            b: &self.b[r.clone()],
+            speed0: &self.speed0[r.clone()],
+            slope: &self.slope[r],
+        }
+    }
+}
+
+/// Some nodes' laws (see [`LawArrays`]), indexed from 0.
+#[derive(Debug, Clone, Copy)]
+pub struct LawSlice<'a> {
+    pub kinds: &'a [LawKind],
+    pub p0: &'a [f64],
+    pub scale: &'a [f64],
+    pub reference: &'a [f64],
+    pub b: &'a [f64],
+    pub speed0: &'a [f64],
+    pub slope: &'a [f64],
+}
+
+/// The arithmetic of one kind of law on [`LawSlice`] at node `i`, for loops monomorphized per kind.
+pub trait ElasticLaw {
+    /// Pressure at elastic area `ae` (NaN where the law has no inverse), as [`TubeLaw::pressure`].
+    fn pressure(l: &LawSlice, i: usize, ae: f64) -> f64;
+    /// The elastic wave speed at pressure `p`, as the law's own (NaN below the Laplace law's zero area).
+    fn elastic_wave_speed(l: &LawSlice, i: usize, p: f64) -> f64;
+}
+
+/// [`LawKind::Exponential`] at every node.
+pub struct Exponential;
+/// [`LawKind::Laplace`] at every node.
+pub struct Laplace;
+/// Each node its own kind.
+pub struct Mixed;
+
+impl ElasticLaw for Mixed {
+    #[inline(always)]
+    fn pressure(l: &LawSlice, i: usize, ae: f64) -> f64 {
+        match l.kinds[i] {
+            LawKind::Exponential => Exponential::pressure(l, i, ae),
+            LawKind::Laplace => Laplace::pressure(l, i, ae),
+        }
+    }
+    #[inline(always)]
+    fn elastic_wave_speed(l: &LawSlice, i: usize, p: f64) -> f64 {
+        match l.kinds[i] {
+            LawKind::Exponential => Exponential::elastic_wave_speed(l, i, p),
+            LawKind::Laplace => Laplace::elastic_wave_speed(l, i, p),
+        }
+    }
+}
+
+impl ElasticLaw for Exponential {
+    #[inline(always)]
+    fn pressure(l: &LawSlice, i: usize, ae: f64) -> f64 {
+        let s = l.scale[i] * (ae / l.reference[i]).ln();
+        let d = 1.0 - l.b[i] * s;
+        if d > 0.0 {
+            l.p0[i] + s / d
+        } else {
+            f64::NAN
+        }
+    }
+    #[inline(always)]
+    fn elastic_wave_speed(l: &LawSlice, i: usize, p: f64) -> f64 {
+        l.speed0[i] + l.slope[i] * (p - l.p0[i])
+    }
+}
+
+impl ElasticLaw for Laplace {
+    #[inline(always)]
+    fn pressure(l: &LawSlice, i: usize, ae: f64) -> f64 {
+        // Both sides computed, then selected: a blend, not a branch, in a vectorized loop.
+        let p = l.p0[i] + l.scale[i] * (ae.sqrt() - l.reference[i]);
+        if ae > 0.0 {
+            p
+        } else {
+            f64::NAN
+        }
+    }
+    #[inline(always)]
+    fn elastic_wave_speed(l: &LawSlice, i: usize, p: f64) -> f64 {
+        (l.speed0[i] + l.slope[i] * (p - l.p0[i])).sqrt()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -272,6 +411,31 @@ mod tests {
         let v = l.with_creep(1.07, 0.01);
         assert_relative_eq!(v.pressure(v.area(1e5)), 1e5, max_relative = 1e-12);
         assert!(l.pressure(-1.0).is_nan());
+    }
+
+    #[test]
+    fn law_arrays_do_the_laws_arithmetic() {
+        let exp = [law(0.0), law(2e-6), law(-1e-6)];
+        let lap = [TubeLaw::laplace(0.5, 600.0, 0.0, 1.06), TubeLaw::laplace(0.2, 900.0, 1e4, 1.06)];
+        let (ea, la) = (LawArrays::new(&exp), LawArrays::new(&lap));
+        assert_eq!((ea.uniform, la.uniform), (Some(LawKind::Exponential), Some(LawKind::Laplace)));
+        let (ea, la) = (ea.slice(0..3), la.slice(0..2));
+        for p in [4e4, 1.2e5, 1.8e5] {
+            for (i, l) in exp.iter().enumerate() {
+                assert_eq!(Exponential::pressure(&ea, i, l.area(p)), l.pressure(l.area(p)));
+                assert_relative_eq!(Exponential::elastic_wave_speed(&ea, i, p), l.wave_speed(p), max_relative = 1e-14);
+            }
+            for (i, l) in lap.iter().enumerate() {
+                assert_eq!(Laplace::pressure(&la, i, l.area(p)), l.pressure(l.area(p)));
+                assert_relative_eq!(Laplace::elastic_wave_speed(&la, i, p), l.wave_speed(p), max_relative = 1e-14);
+            }
+        }
+        assert!(Laplace::pressure(&la, 0, -1.0).is_nan());
+        let mixed = LawArrays::new(&[exp[1], lap[1]]);
+        assert_eq!(mixed.uniform, None);
+        let mixed = mixed.slice(0..2);
+        assert_eq!(Mixed::pressure(&mixed, 0, exp[1].area(1e5)), exp[1].pressure(exp[1].area(1e5)));
+        assert_eq!(Mixed::pressure(&mixed, 1, lap[1].area(1e5)), lap[1].pressure(lap[1].area(1e5)));
     }
 
     #[test]
