@@ -130,7 +130,7 @@ pub const CFL_RANGE: (f64, f64) = (0.01, 1.0);
 
 impl RunControl {
     /// Every option in its range, checked before any work; `cfl` is the one in force (given, or openBF's).
-    fn check(&self, cfl: f64) -> Result<()> {
+    pub(crate) fn check(&self, cfl: f64) -> Result<()> {
         if !(cfl >= CFL_RANGE.0 && cfl <= CFL_RANGE.1) {
             bail!(
                 "the CFL factor must lie in [{}, {}], got {cfl} (--cfl, or the YAML's Ccfl)",
@@ -237,8 +237,10 @@ fn read_reference(path: &Path, n: usize) -> Result<Cycle> {
 }
 
 /// A run of an imported network: openBF's CFL, the description's physics, 1 ms samples, and a start at the mean
-/// pressure the terminals impose on the mean inflow (so that the windkessels need few cycles to charge).
-fn simulation_for<'n>(net: &'n Network, cfl: f64, control: &RunControl) -> SimulationBuilder<'n> {
+/// pressure the terminals impose on the mean inflow (so that the windkessels need few cycles to charge). The mean
+/// inflow is the time average over one period ([`period_mean`]), not the plain average of the samples, which an
+/// unevenly sampled inlet biases (ADAN56's: 225.9 ml/s against 112.9 ml/s).
+pub(crate) fn simulation_for<'n>(net: &'n Network, cfl: f64, control: &RunControl) -> SimulationBuilder<'n> {
     let d = net.description();
     let mut builder = Simulation::builder(net)
         .cfl(cfl)
@@ -248,14 +250,29 @@ fn simulation_for<'n>(net: &'n Network, cfl: f64, control: &RunControl) -> Simul
         .sample_interval_s(1e-3)
         .sites(false);
     if let Some(inlet) = &d.inlet {
-        let q_mean = inlet.flow_ml_s.iter().sum::<f64>() / inlet.flow_ml_s.len() as f64;
+        let q_mean = period_mean(&inlet.time_s, &inlet.flow_ml_s, inlet.period_s);
         let conductance: f64 = net.terminals().iter().map(|t| 1.0 / (t.z0_cgs + t.resistance_cgs)).sum();
-        if conductance.is_finite() && conductance > 0.0 {
+        if q_mean.is_finite() && conductance.is_finite() && conductance > 0.0 {
             builder = builder
                 .initial_pressure_mmhg(d.reference.venous_pressure_mmhg + q_mean / conductance / DYN_CM2_PER_MMHG);
         }
     }
     builder
+}
+
+/// The time average over one period of the periodic, linearly interpolated waveform through samples `values` at
+/// `times` (in [0, period), increasing), as the solver drives it: the trapezoidal rule over the samples, the period
+/// closed by the segment from the last sample to the first one at its time + period.
+fn period_mean(times: &[f64], values: &[f64], period: f64) -> f64 {
+    let n = times.len().min(values.len());
+    if n == 0 || !(period > 0.0) {
+        return f64::NAN;
+    }
+    let mut integral = 0.5 * (values[n - 1] + values[0]) * (times[0] + period - times[n - 1]);
+    for k in 1..n {
+        integral += 0.5 * (values[k - 1] + values[k]) * (times[k] - times[k - 1]);
+    }
+    integral / period
 }
 
 fn with_grid(mut net: Network, dx_cm: Option<f64>) -> Result<Network> {
@@ -270,7 +287,7 @@ fn with_grid(mut net: Network, dx_cm: Option<f64>) -> Result<Network> {
     Ok(net)
 }
 
-fn run_network(builder: SimulationBuilder<'_>, probes: &[Probe]) -> Result<(RunResult, f64)> {
+pub(crate) fn run_network(builder: SimulationBuilder<'_>, probes: &[Probe]) -> Result<(RunResult, f64)> {
     let builder = probes.iter().cloned().fold(builder, |b, p| b.probe(p));
     let outcome =
         builder.build().map_err(|e| anyhow::anyhow!(flag_error(&e)))?.run().context("the simulation stopped")?;
