@@ -40,8 +40,9 @@ enum Command {
     /// Run the model to its periodic steady state and report pressures (mmHg), flows (ml/s), cardiac output
     /// (L/min), volumes (ml); optionally write waveforms.csv, summary.json and plots.
     Simulate(simulate_cmd::SimulateArgs),
-    /// Time the memory terms: direct history sums against recursive sums on the standard case (wall s, ratio,
-    /// node updates per s, largest pressure difference in mmHg).
+    /// The performance figures, one single-threaded run after another: the standard case to its periodic state
+    /// against a quarter-step reference (wall s, node updates per s, largest site pressure difference in mmHg),
+    /// 16 library runs (s per run), ADAN56 (s per cycle) and direct against recursive memory sums (`--sections`).
     Bench(bench_cmd::BenchArgs),
     /// Check the model against theory and published values (Green's law, reflection at junctions and terminals,
     /// wave speed, Womersley flow, grid convergence, conservation, Table 3.4); exit 1 if any case fails.
