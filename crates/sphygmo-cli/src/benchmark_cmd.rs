@@ -265,7 +265,7 @@ pub(crate) fn simulation_for<'n>(net: &'n Network, cfl: f64, control: &RunContro
 /// closed by the segment from the last sample to the first one at its time + period.
 fn period_mean(times: &[f64], values: &[f64], period: f64) -> f64 {
     let n = times.len().min(values.len());
-    if n == 0 || !(period > 0.0) {
+    if n == 0 || period.is_nan() || period <= 0.0 {
         return f64::NAN;
     }
     let mut integral = 0.5 * (values[n - 1] + values[0]) * (times[0] + period - times[n - 1]);
