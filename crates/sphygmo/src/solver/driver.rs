@@ -710,28 +710,44 @@ impl Solver {
 
     #[inline(always)]
     fn courant_limit<L: super::tube_law::ElasticLaw, const CREEP: bool>(&self, sn: usize) -> f64 {
+        let seg = &self.model.segments[sn];
+        let interior = self.workspace.interior_speed[sn];
+        // The interior scheme measured its nodes' speeds unless a later phase changed them: then only the end
+        // nodes, which the boundaries solved, are visited here.
+        let max_speed = if interior.is_nan() {
+            self.max_speed::<L, CREEP>(sn, 0..seg.nodes)
+        } else {
+            let ends =
+                self.max_speed::<L, CREEP>(sn, 0..1).max(self.max_speed::<L, CREEP>(sn, seg.nodes - 1..seg.nodes));
+            ends.max(interior)
+        };
+        seg.dx / max_speed
+    }
+
+    /// The largest signal speed |u| + c over nodes `nodes` (from 0) of segment `sn` at the present state (cm/s);
+    /// infinite if any of them diverged (non-positive area, pressure outside −50…400 mmHg, supercritical flow,
+    /// NaN).
+    #[inline(always)]
+    fn max_speed<L: super::tube_law::ElasticLaw, const CREEP: bool>(
+        &self,
+        sn: usize,
+        nodes: std::ops::Range<usize>,
+    ) -> f64 {
         let (m, s, st) = (&self.model, &self.state, &self.memory.step);
         let seg = &m.segments[sn];
         let (p_lo, p_hi) = (mmhg_to_dyn_cm2(-50.0), mmhg_to_dyn_cm2(400.0));
         let r = seg.offset..seg.offset + seg.nodes;
         let (u, a, p, h) = (&s.u[r.clone()], &s.a[r.clone()], &s.p[r.clone()], &st.creep_history_now[r.clone()]);
         let law = m.law_arrays.slice(r);
-        // Largest (|u| + c) over the segment, and whether every node is sound (NaN anywhere makes it false).
         let mut max_speed = 0.0f64;
-        let mut sound = true;
-        for j in 0..seg.nodes {
+        for j in nodes {
             let ce = L::elastic_wave_speed(&law, j, p[j]);
             // With creep, the instantaneous speed: ce·√(A/Aᵉ) (see `TubeLaw::wave_speed_of_state`).
             let c = if CREEP { ce * (a[j] / (a[j] - h[j])).sqrt() } else { ce };
-            let speed = u[j].abs() + c;
-            sound &= a[j] > 0.0 && p[j] >= p_lo && p[j] <= p_hi && u[j].abs() < c;
-            max_speed = max_speed.max(speed);
+            let sound = a[j] > 0.0 && p[j] >= p_lo && p[j] <= p_hi && u[j].abs() < c;
+            max_speed = max_speed.max(if sound { u[j].abs() + c } else { f64::INFINITY });
         }
-        if sound {
-            seg.dx / max_speed
-        } else {
-            f64::NAN
-        }
+        max_speed
     }
 
     /// What diverged on segment `sn`, whose nodes took steps of `dt`: the first node that fails, in the user's
@@ -895,8 +911,10 @@ pub(super) fn advance_segment_interior(step: &StepInputs, s: usize, old: NodeFie
     let new = NodeFieldsMut { u: &mut w.u_new, a: &mut w.a_new, p: &mut w.p_new };
     let ex = interior::advance_segment(step, s, old, new, &mut w.interior);
     w.interface_flux[s] = [ex.proximal_flux, ex.distal_flux];
+    w.interior_speed[s] = ex.max_speed;
     if !m.wall_viscosity.is_empty() {
         kelvin_voigt::advance_segment(m, s, dt, &mut w.u_new, &w.a_new, &mut w.viscous);
+        w.interior_speed[s] = f64::NAN;
     }
     let (phi, pv, p) = (step.phi, step.pv, old.p);
     let ends = [seg.offset, seg.offset + seg.nodes - 1];

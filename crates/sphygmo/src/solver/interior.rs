@@ -18,11 +18,14 @@ pub struct InteriorScratch {
     u: Vec<f64>,
     a: Vec<f64>,
     p: Vec<f64>,
+    /// The corrected nodes' signal speeds |u| + c (infinite where a node is unsound).
+    speed: Vec<f64>,
 }
 
 impl InteriorScratch {
     pub fn new(max_nodes: usize) -> Self {
-        InteriorScratch { u: vec![0.0; max_nodes], a: vec![0.0; max_nodes], p: vec![0.0; max_nodes] }
+        let v = vec![0.0; max_nodes];
+        InteriorScratch { u: v.clone(), a: v.clone(), p: v.clone(), speed: v }
     }
 }
 
@@ -43,6 +46,10 @@ pub struct InteriorExchange {
     /// changes by exactly dt·(proximal − distal) − leaked. MacCormack's are ½(Q₁ⁿ + Q̄₀) and ½(Qₙ₋₁ⁿ + Q̄ₙ₋₂).
     pub proximal_flux: f64,
     pub distal_flux: f64,
+    /// The largest signal speed |u| + c (cm/s) over the interior nodes at the new time level, for the Courant
+    /// limit of the next step; infinite if any of them diverged (non-positive area, pressure outside −50…400
+    /// mmHg, supercritical flow, NaN), which the divergence scan then describes.
+    pub max_speed: f64,
 }
 
 /// Advance the interior of segment `s` over the step `step`, from the time-n fields `old` into `new` (nodes
@@ -85,15 +92,19 @@ fn advance_segment_by_law(
     new: NodeFieldsMut,
     scratch: &mut InteriorScratch,
 ) -> InteriorExchange {
-    match step.model.law_arrays.uniform {
-        Some(LawKind::Exponential) => advance::<Exponential>(step, s, old, new, scratch),
-        Some(LawKind::Laplace) => advance::<Laplace>(step, s, old, new, scratch),
-        None => advance::<Mixed>(step, s, old, new, scratch),
+    // Creep: the corrected nodes' instantaneous wave speed is ce·√(A/Aᵉ) (`TubeLaw::wave_speed_of_state`).
+    let creep = step.memory.creep;
+    match (step.model.law_arrays.uniform, creep) {
+        (Some(LawKind::Exponential), true) => advance::<Exponential, true>(step, s, old, new, scratch),
+        (Some(LawKind::Exponential), false) => advance::<Exponential, false>(step, s, old, new, scratch),
+        (Some(LawKind::Laplace), true) => advance::<Laplace, true>(step, s, old, new, scratch),
+        (Some(LawKind::Laplace), false) => advance::<Laplace, false>(step, s, old, new, scratch),
+        (None, _) => advance::<Mixed, true>(step, s, old, new, scratch),
     }
 }
 
 #[inline(always)]
-fn advance<L: ElasticLaw>(
+fn advance<L: ElasticLaw, const CREEP: bool>(
     step: &StepInputs,
     s: usize,
     old: NodeFields,
@@ -109,7 +120,8 @@ fn advance<L: ElasticLaw>(
     let law = model.law_arrays.slice(o..o + n);
     let phi = &phi[o..o + n];
     let (u, a, p) = (&old.u[o..o + n], &old.a[o..o + n], &old.p[o..o + n]);
-    let (pu, pa, pp) = (&mut scratch.u[..n], &mut scratch.a[..n], &mut scratch.p[..n]);
+    let (pu, pa, pp, speed) = (&mut scratch.u[..n], &mut scratch.a[..n], &mut scratch.p[..n], &mut scratch.speed[..n]);
+    let (p_lo, p_hi) = (crate::units::mmhg_to_dyn_cm2(-50.0), crate::units::mmhg_to_dyn_cm2(400.0));
     let (i_now, i_known, i_weight) =
         (&mem.friction_now[o..o + n], &mem.friction_known[o..o + n], &mem.friction_weight[o..o + n]);
     let (gain, hist) = (&mem.creep_gain[o..o + n], &mem.creep_history[o..o + n]);
@@ -130,7 +142,8 @@ fn advance<L: ElasticLaw>(
         let psi = phi[j] * (p[j] - pv);
         pu[j] = u[j] - r * (b_next - b_here) - dt * f;
         pa[j] = a[j] - r * (u[j + 1] * a[j + 1] - u[j] * a[j]) - dt * psi;
-        pp[j] = L::pressure(&law, j, (pa[j] - hist[j]) / gain[j]);
+        // Without creep the elastic area is the area (gain 1, history 0): no division.
+        pp[j] = L::pressure(&law, j, if CREEP { (pa[j] - hist[j]) / gain[j] } else { pa[j] });
     }
     // Corrector, interior nodes 1..n−2 (backward differences on the predicted values).
     let (pu, pa, pp) = (&pu[..n], &pa[..n], &pp[..n]);
@@ -141,9 +154,15 @@ fn advance<L: ElasticLaw>(
         let psi_pred = phi[j] * (pp[j] - pv);
         let un = 0.5 * (u[j] + pu[j] - r * (b_here - b_prev) - dt * f);
         let an = 0.5 * (a[j] + pa[j] - r * (pu[j] * pa[j] - pu[j - 1] * pa[j - 1]) - dt * psi_pred);
+        let ae = if CREEP { (an - hist[j]) / gain[j] } else { an };
+        let pn = L::pressure(&law, j, ae);
         u_new[j] = un;
         a_new[j] = an;
-        p_new[j] = L::pressure(&law, j, (an - hist[j]) / gain[j]);
+        p_new[j] = pn;
+        let ce = L::elastic_wave_speed(&law, j, pn);
+        let c = if CREEP { ce * (an / ae).sqrt() } else { ce };
+        let sound = an > 0.0 && pn >= p_lo && pn <= p_hi && un.abs() < c;
+        speed[j] = if sound { un.abs() + c } else { f64::INFINITY };
     }
     // The volume the interior nodes leak, as the scheme removes it (most segments do not leak).
     let mut leaked = 0.0;
@@ -154,8 +173,23 @@ fn advance<L: ElasticLaw>(
         }
     }
     InteriorExchange {
+        max_speed: max_of(&speed[1..n - 1]),
         leaked,
         proximal_flux: 0.5 * (u[1] * a[1] + pu[0] * pa[0]),
         distal_flux: 0.5 * (u[n - 1] * a[n - 1] + pu[n - 2] * pa[n - 2]),
     }
+}
+
+/// The largest of `x` (−∞ if empty; NaN-free input), in four lanes so that it vectorizes.
+#[inline(always)]
+fn max_of(x: &[f64]) -> f64 {
+    let mut lanes = [f64::NEG_INFINITY; 4];
+    let chunks = x.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..4 {
+            lanes[k] = if c[k] > lanes[k] { c[k] } else { lanes[k] };
+        }
+    }
+    rest.iter().chain(&lanes).fold(f64::NEG_INFINITY, |m, &v| if v > m { v } else { m })
 }

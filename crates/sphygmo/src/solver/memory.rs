@@ -45,6 +45,8 @@ pub struct StepMemory {
     /// Creep at time n, for boundary conditions evaluated at the old level.
     pub creep_gain_now: Vec<f64>,
     pub creep_history_now: Vec<f64>,
+    /// Whether the wall creeps at all (else gain 1 and history 0 everywhere).
+    pub creep: bool,
 }
 
 enum FrictionImpl {
@@ -91,6 +93,7 @@ impl Memory {
             creep_history: vec![0.0; n],
             creep_gain_now: vec![1.0; n],
             creep_history_now: vec![0.0; n],
+            creep: creep.is_some(),
         };
         Memory { friction, creep, prepared_dt: f64::NAN, step, n }
     }

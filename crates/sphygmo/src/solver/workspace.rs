@@ -39,6 +39,10 @@ pub struct Workspace {
     pub root_char: Characteristic,
     /// Per segment: the interior scheme's effective fluxes at its first and last interfaces in the last step.
     pub interface_flux: Vec<[f64; 2]>,
+    /// Per segment: the largest signal speed over its interior nodes after the last step (infinite if one
+    /// diverged), from the interior scheme; NaN where a later phase changed them (the Kelvin–Voigt wall's viscous
+    /// step), so the divergence scan visits every node.
+    pub interior_speed: Vec<f64>,
     /// The new elastic areas, committed to the wall memory after each step.
     pub elastic_area: Vec<f64>,
 }
@@ -72,6 +76,7 @@ impl Workspace {
             root_char: no_char,
             interface_flux: vec![[0.0; 2]; model.segments.len()],
             elastic_area: vec![0.0; model.node_count()],
+            interior_speed: vec![f64::NAN; model.segments.len()],
         }
     }
 }
