@@ -380,22 +380,30 @@ fn library() -> Result<(Map<String, Value>, String)> {
     Ok((m, t))
 }
 
-/// ADAN56 (elastic) as `benchmark run` runs it, for exactly `cycles` cycles.
+/// ADAN56 (elastic) as `benchmark run` runs it, for exactly `cycles` cycles: on one thread, then with the second
+/// core (`--threads 2`), from the same start; the root pressures of the two runs agree to round-off.
 fn adan56_section(yaml: &Path, cycles: usize) -> Result<(Map<String, Value>, String)> {
     let (imported, net) = load_openbf(yaml, None)?;
-    let control = RunControl { dx_cm: None, cfl: None, tolerance: 1e-4, max_cycles: cycles };
-    control.check(imported.solver.cfl)?;
-    // Exactly `cycles` cycles: the periodic-state test cannot stop a run before its least number of cycles.
-    let builder = simulation_for(&net, imported.solver.cfl, &control).min_beats(cycles).beats(cycles);
     let root = Probe {
         name: net.segments()[0].name.clone(),
         segment: 0,
         position: 0.5 * (net.geometry()[0].nodes() - 1) as f64,
     };
-    let (result, wall) = run_network(builder, &[root])?;
+    let run = |threads: usize| -> Result<(RunResult, f64)> {
+        let control = RunControl { dx_cm: None, cfl: None, tolerance: 1e-4, max_cycles: cycles, threads };
+        control.check(imported.solver.cfl)?;
+        // Exactly `cycles` cycles: the periodic-state test cannot stop a run before its least number of cycles.
+        let builder = simulation_for(&net, imported.solver.cfl, &control).min_beats(cycles).beats(cycles);
+        run_network(builder, std::slice::from_ref(&root))
+    };
+    let (result, wall) = run(1)?;
+    let (result2, wall2) = run(2)?;
     let p = &result.recording.traces[0].pressure_mmhg;
     let (lo, hi) = p.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
+    let two_thread_difference =
+        p.iter().zip(&result2.recording.traces[0].pressure_mmhg).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     let per_cycle = wall / result.beats as f64;
+    let per_cycle2 = wall2 / result2.beats as f64;
     let nups = rate(&result, wall);
     let mut m = Map::new();
     m.insert("adan56_seconds_per_cycle".into(), json!(per_cycle));
@@ -406,26 +414,41 @@ fn adan56_section(yaml: &Path, cycles: usize) -> Result<(Map<String, Value>, Str
     m.insert("adan56_cycles".into(), json!(result.beats));
     m.insert("adan56_root_systolic_mmhg".into(), json!(hi));
     m.insert("adan56_root_diastolic_mmhg".into(), json!(lo));
+    m.insert("adan56_seconds_per_cycle_2_threads".into(), json!(per_cycle2));
+    m.insert("adan56_second_core_speedup".into(), json!(per_cycle / per_cycle2));
+    m.insert("adan56_2_threads_max_root_pressure_difference_mmhg".into(), json!(two_thread_difference));
     let t = format!(
-        "ADAN56, elastic ({}; {} segments, {} nodes), {} cycles from the same start as `benchmark run`\n{:>8} {:>10} \
-         {:>10} {:>16} {:>20} {:>28}\n{:>8} {:>10} {:>10.2} {:>16.3} {:>20.3e} {:>28}\ngoal ≤ \
+        "ADAN56, elastic ({}; {} segments, {} nodes), {} cycles from the same start as `benchmark run`\n{:>8} {:>8} \
+         {:>10} {:>10} {:>16} {:>20} {:>28}\n{:>8} {:>8} {:>10} {:>10.2} {:>16.3} {:>20.3e} {:>28}\n{:>8} {:>8} {:>10} \
+         {:>10.2} {:>16.3} {:>20.3e} {:>28}\nsecond core: {:.2}× (root pressures within {:.1e} mmHg); goal ≤ \
          {ADAN56_GOAL_SECONDS_PER_CYCLE} s per cycle\n\n",
         yaml.display(),
         net.segments().len(),
         result.nodes,
         result.beats,
+        "threads",
         "cycles",
         "steps",
         "wall (s)",
         "per cycle (s)",
         "node updates per s",
         "root pressure, last (mmHg)",
+        1,
         result.beats,
         result.steps,
         wall,
         per_cycle,
         nups,
-        format!("{lo:.2}–{hi:.2}")
+        format!("{lo:.2}–{hi:.2}"),
+        2,
+        result2.beats,
+        result2.steps,
+        wall2,
+        per_cycle2,
+        rate(&result2, wall2),
+        "",
+        per_cycle / per_cycle2,
+        two_thread_difference,
     );
     Ok((m, t))
 }

@@ -123,6 +123,9 @@ pub struct RunControl {
     /// Most cycles to run.
     #[arg(long, default_value_t = 60)]
     pub max_cycles: usize,
+    /// Threads the run's steps use, 1 or 2 (the tree split in two halves of about equal nodes).
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
 }
 
 /// The CFL factors a run accepts: at most the Courant limit, and not so small that a cycle takes millions of steps.
@@ -247,6 +250,7 @@ pub(crate) fn simulation_for<'n>(net: &'n Network, cfl: f64, control: &RunContro
         .min_beats(control.max_cycles.min(3))
         .beats(control.max_cycles)
         .tolerance(control.tolerance)
+        .threads(control.threads)
         .sample_interval_s(1e-3)
         .sites(false);
     if let Some(inlet) = &d.inlet {

@@ -41,6 +41,10 @@ pub struct SimulateArgs {
     /// Fraction of the Courant limit used for the time step.
     #[arg(long, default_value_t = 0.9)]
     pub cfl: f64,
+    /// Threads the run's steps use, 1 or 2 (the tree split in two halves of about equal nodes): worth it for large
+    /// networks (thousands of nodes), not for the 497-node standard case.
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
     #[command(flatten)]
     pub physics: PhysicsArgs,
     /// Section 4.3's reduced model: no venous-pulmonary loop; the ventricle is filled to `edv` (ml) at the start of
@@ -247,6 +251,7 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode> {
         .wall(physics.wall)
         .memory(physics.memory)
         .cfl(args.cfl)
+        .threads(args.threads)
         .beats(args.beats)
         .tolerance(args.tolerance)
         .sites(false);
@@ -341,6 +346,7 @@ pub fn flag_error(e: &ConfigError) -> String {
             if option.contains("baroreflex") { "--baroreflex" } else { "--reduced" }
         ),
         ConfigError::Edv { .. } => format!("--set edv: {e}"),
+        ConfigError::Threads { value } => format!("--threads must be 1 or 2, got {value}"),
         ConfigError::SetPoint { value } => format!(
             "--set-point must lie in [{}, {}] mmHg, got {value}",
             SET_POINT_RANGE_MMHG.0, SET_POINT_RANGE_MMHG.1

@@ -66,6 +66,8 @@ pub enum ConfigError {
     InitialPressure { value: f64 },
     #[error("the lumped loop's coupling interval must be 1..=1000 arterial steps and its RK4 sub-step in (0, 0.01] s, got {steps} steps and {substep_s} s")]
     LoopCoupling { steps: usize, substep_s: f64 },
+    #[error("a run's steps use 1 or 2 threads, got {value}")]
+    Threads { value: usize },
     #[error("{option} needs a network driven by a [heart]: this one is driven by a prescribed inflow ([inlet])")]
     NeedsHeart { option: &'static str },
     #[error("the end-diastolic volume must lie in [{}, {}] ml and exceed the ventricle's zero-pressure volume {v0_ml} ml; got {value} ml", EDV_RANGE_ML.0, EDV_RANGE_ML.1)]
@@ -317,6 +319,21 @@ impl<'n> SimulationBuilder<'n> {
         self
     }
 
+    /// Threads this run's steps use, 1 (default) or 2: the tree in two halves of about equal nodes. Worth it for
+    /// large networks (ADAN56's 8,936 nodes); on the 497-node standard case the per-step hand-over costs more than
+    /// it saves. Runs side by side (a library) are better spread over the cores one thread each.
+    pub fn threads(mut self, threads: usize) -> Self {
+        self.options.threads = threads;
+        self
+    }
+
+    /// Multirate stepping (on by default, [`crate::solver::SolverOptions::multirate`]); off steps every segment
+    /// with the tree's smallest Courant limit, the single-rate reference.
+    pub fn multirate(mut self, enabled: bool) -> Self {
+        self.options.multirate = enabled;
+        self
+    }
+
     pub fn initial_pressure_mmhg(mut self, p: f64) -> Self {
         self.options.initial_pressure_mmhg = p;
         self.initial_pressure_given = true;
@@ -404,6 +421,9 @@ impl<'n> SimulationBuilder<'n> {
         let (steps, substep_s) = (options.loop_interval_steps, options.loop_max_substep_s);
         if !((1..=1000).contains(&steps) && substep_s > 0.0 && substep_s <= 0.01) {
             return Err(ConfigError::LoopCoupling { steps, substep_s });
+        }
+        if !(1..=2).contains(&options.threads) {
+            return Err(ConfigError::Threads { value: options.threads });
         }
         check_physics(&options)?;
 

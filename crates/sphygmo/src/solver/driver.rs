@@ -19,7 +19,7 @@
 //! 6. `check`: divergence (NaN, non-positive area, pressure outside −50…400 mmHg, supercritical flow, Courant
 //!    number above 1).
 
-use super::characteristic::{self, End, HalfCell};
+use super::characteristic::{self, Characteristic, End, HalfCell};
 use super::coupling::{BoundaryExchange, Coupling};
 use super::fields::{NodeFields, NodeFieldsMut, StepInputs};
 use super::heart;
@@ -32,8 +32,8 @@ use super::model::{Friction, HeartModel, Model, Wall};
 use super::multirate::Rates;
 use super::recorder::{Probe, Recorder, Recording};
 use super::state::{AorticValve, LeftVentricle, LumpedState, State};
-use super::terminal;
-use super::workspace::Workspace;
+use super::terminal::{self, TerminalSolution};
+use super::workspace::{InteriorPart, JunctionWork, Workspace};
 use crate::lumped::baroreflex::{Baroreflex, ReflexBaseline};
 use crate::lumped::lumped_loop;
 use crate::lumped::lumped_model::Circulation;
@@ -121,6 +121,36 @@ pub(super) struct StepPlan {
     pub substeps: usize,
 }
 
+/// Where a two-thread step splits the tree: the first segment, node and junction of the second half.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Split {
+    pub segment: usize,
+    pub node: usize,
+    pub junction: usize,
+}
+
+impl Split {
+    /// Halves of about equal nodes (segments are contiguous in the node arrays) and of equal junction counts; none
+    /// for a tree of one segment.
+    fn of(model: &Model) -> Option<Split> {
+        let total = model.node_count();
+        let segment = model.segments.iter().position(|s| 2 * (s.offset + s.nodes) > total)? + 1;
+        // The boundaries: the first junctions on one thread, the other junctions and the terminals on the other,
+        // each junction costing about one terminal per branch.
+        let cost: usize = model.junctions.iter().map(|j| j.branches.len()).sum::<usize>() + model.terminals.len();
+        let mut before = 0;
+        let junction = model
+            .junctions
+            .iter()
+            .position(|j| {
+                before += j.branches.len();
+                2 * before > cost
+            })
+            .unwrap_or(model.junctions.len());
+        (segment < model.segments.len()).then(|| Split { segment, node: model.segments[segment].offset, junction })
+    }
+}
+
 /// The Courant limits of the time-n state: the smallest dx/(|u| + c) over the slow and over the fast segments'
 /// nodes (s; infinite where there are none).
 #[derive(Debug, Clone, Copy)]
@@ -142,10 +172,17 @@ pub struct Solver {
     /// The Courant limits of the present state, from the last step's scan (none after the state was set from
     /// outside).
     limits: Option<Limits>,
+    /// Two-thread stepping: where the tree splits, and (during a run) the second thread.
+    split: Option<Split>,
+    pair: Option<super::pair::Pair>,
     /// The step used through the current beat: a whole number of steps per period, so that the memory terms'
     /// coefficients are prepared once per beat; and the fast segments' substeps per step.
     beat_dt: f64,
     beat_substeps: usize,
+    /// The smallest slow Courant limit met so far in this beat, and over the last whole beat (s): the beat's step
+    /// is sized by the last beat's, which a periodic run meets again.
+    beat_limit: f64,
+    last_beat_limit: Option<f64>,
     steps: u64,
 }
 
@@ -248,8 +285,12 @@ impl Solver {
             memory,
             rates: Rates::single(&model),
             limits: None,
+            split: None,
+            pair: None,
             beat_dt: 0.0,
             beat_substeps: 1,
+            beat_limit: f64::INFINITY,
+            last_beat_limit: None,
             steps: 0,
             model,
             state,
@@ -257,6 +298,9 @@ impl Solver {
         if solver.model.options.multirate {
             let limits = solver.segment_limits();
             solver.rates = Rates::new(&solver.model, &limits, &solver.state.u, &ae);
+        }
+        if solver.model.options.threads >= 2 {
+            solver.split = Split::of(&solver.model);
         }
         solver
     }
@@ -397,7 +441,13 @@ impl Solver {
         }
         self.commit(plan.t_new);
         self.advance_loop(&plan, exchange);
-        self.limits = Some(self.scan(plan.dt, plan.dt / plan.substeps as f64)?);
+        let limits = self.scan(plan.dt, plan.dt / plan.substeps as f64)?;
+        self.limits = Some(limits);
+        self.beat_limit = self.beat_limit.min(limits.slow);
+        if plan.beat_completed {
+            self.last_beat_limit = Some(self.beat_limit);
+            self.beat_limit = f64::INFINITY;
+        }
         Ok(StepReport { dt: plan.dt, beat_completed: plan.beat_completed })
     }
 
@@ -422,7 +472,15 @@ impl Solver {
         let phase = (t - bs) / period;
         let at_beat_start = (phase - (phase + 1e-9).floor()).abs() < 1e-9;
         if at_beat_start || self.beat_dt <= 0.0 || self.beat_dt > stable {
-            let steps = ((beat_end - t) / (0.9 * stable)).ceil().max(1.0);
+            // As few equal steps as keep the whole beat within the Courant limit: sized by the smallest limit the
+            // last beat met (a periodic run meets it again) with 2 % to spare, or, with no beat behind, by the
+            // present limit with 10 % to spare for the systolic rise of the wave speed. Should the limit still
+            // fall below the step, the rest of the beat is re-planned.
+            let planned = match self.last_beat_limit {
+                Some(last) if at_beat_start => 0.98 * self.model.options.cfl * last.min(limits.slow),
+                _ => 0.9 * stable,
+            };
+            let steps = ((beat_end - t) / planned).ceil().max(1.0);
             self.beat_dt = (beat_end - t) / steps;
         }
         let mut dt = self.beat_dt.min(dt_max);
@@ -458,106 +516,130 @@ impl Solver {
         let Solver { model: m, state, memory, workspace: w, coupling, .. } = self;
         let step = step_inputs(m, coupling, memory, dt);
         let old = NodeFields { u: &state.u, a: &state.a, p: &state.p };
-        let rates = &self.rates;
-        for (jn, (jm, jw)) in m.junctions.iter().zip(w.junctions.iter_mut()).enumerate() {
-            if rates.junction_fast[jn] {
-                continue;
-            }
-            for (k, b) in jm.branches.iter().enumerate() {
-                let end = if k == 0 { End::Distal } else { End::Proximal };
-                jw.scratch.chars[k] = characteristic::outgoing(&step, b.segment, end, &old);
-            }
-        }
-        for (k, (tm, ch)) in m.terminals.iter().zip(w.terminal_chars.iter_mut()).enumerate() {
-            if !rates.terminal_fast[k] {
-                *ch = characteristic::outgoing(&step, tm.segment, End::Distal, &old);
-            }
-        }
+        // (The junctions' and terminals' characteristics are taken with their solves, `solve_junctions`.)
         w.root_char = characteristic::outgoing(&step, m.heart.segment, End::Proximal, &old);
     }
 
     /// Phase 3: the interior nodes of every segment (and the Kelvin–Voigt wall's viscous step), and the leakage the
     /// tree loses over the step (cm³): interior nodes as the scheme removes it, end nodes by their half cells.
     fn advance_interior(&mut self, dt: f64) -> f64 {
-        let Solver { model: m, state, memory, workspace: w, coupling, rates, .. } = self;
+        let Solver { model: m, state, memory, workspace: w, coupling, rates, split, pair, .. } = self;
         let step = step_inputs(m, coupling, memory, dt);
         let old = NodeFields { u: &state.u, a: &state.a, p: &state.p };
-        let mut leaked = 0.0;
-        for s in 0..m.segments.len() {
-            if !rates.segment_fast[s] {
-                leaked += advance_segment_interior(&step, s, old, w);
+        let slow = |part: &mut InteriorPart, segments: std::ops::Range<usize>| -> f64 {
+            segments.filter(|&s| !rates.segment_fast[s]).map(|s| advance_segment_interior(&step, s, old, part)).sum()
+        };
+        match (split, pair.as_ref()) {
+            (Some(sp), Some(pair)) => {
+                // Two threads, each its own run of segments and of the node arrays.
+                let (mut lo, mut hi) = w.halves(sp.segment, sp.node);
+                let n = m.segments.len();
+                let (a, b) = pair.join(|| slow(&mut hi, sp.segment..n), || slow(&mut lo, 0..sp.segment));
+                a + b
             }
+            _ => slow(&mut w.whole(), 0..m.segments.len()),
         }
-        leaked
     }
 
     /// Phase 4: junctions, terminals and the root at the new time level, into the workspace's new fields; what
     /// went to the veins (with the tree's `leaked` volume) and came from the pulmonary veins.
     fn solve_boundaries(&mut self, plan: &StepPlan, leaked: f64) -> Result<BoundaryExchange, SolverError> {
-        self.solve_junctions(plan.dt)?;
-        let venous_inflow = leaked + self.solve_terminals(plan.dt)?;
+        let venous_inflow = leaked + self.solve_junctions(plan.dt)?;
         let mitral_volume = self.solve_root(plan)?;
         Ok(BoundaryExchange { venous_inflow, mitral_volume })
     }
 
-    /// The junctions (2.3.1)–(2.3.13).
-    fn solve_junctions(&mut self, dt: f64) -> Result<(), SolverError> {
-        let Solver { model: m, state, memory, workspace: w, coupling, .. } = self;
+    /// The junctions (2.3.1)–(2.3.13), each from its branches' outgoing characteristics and half cells, and the
+    /// terminals (2.3.22)–(2.3.43) with the resistances in force; on two threads, the first half of the junctions
+    /// on one, the rest and the terminals on the other. Returns the volume the terminals passed to the veins (cm³).
+    fn solve_junctions(&mut self, dt: f64) -> Result<f64, SolverError> {
+        let Solver { model: m, state, memory, workspace: w, coupling, rates, split, pair, .. } = self;
         let step = step_inputs(m, coupling, memory, dt);
         let old = NodeFields { u: &state.u, a: &state.a, p: &state.p };
-        for (jn, (jm, jw)) in m.junctions.iter().zip(w.junctions.iter_mut()).enumerate() {
-            if self.rates.junction_fast[jn] {
+        let Workspace { junctions, interface_flux, terminal_chars, terminal_solutions, .. } = w;
+        let interface_flux: &[[f64; 2]] = interface_flux;
+        let solve = |works: &mut [JunctionWork], first: usize| -> Result<(), SolverError> {
+            for (k, jw) in works.iter_mut().enumerate() {
+                let jn = first + k;
+                if rates.junction_fast[jn] {
+                    continue;
+                }
+                let jm = &m.junctions[jn];
+                for (k, b) in jm.branches.iter().enumerate() {
+                    let (end, side) = if k == 0 { (End::Distal, 1) } else { (End::Proximal, 0) };
+                    jw.scratch.chars[k] = characteristic::outgoing(&step, b.segment, end, &old);
+                    jw.scratch.cells[k] = HalfCell::new(&step, b.segment, end, interface_flux[b.segment][side], &old);
+                    jw.old[0][k] = old.u[b.node];
+                    jw.old[1][k] = old.a[b.node];
+                    jw.old[2][k] = old.p[b.node];
+                    jw.law[k] = step_law(m, &memory.step, b.node);
+                }
+                let [ou, oa, op] = &jw.old;
+                let branch_old = NodeFields { u: ou, a: oa, p: op };
+                junction::solve(jm, &jw.law, &branch_old, m.rho, dt, &mut jw.scratch, &mut jw.ends).ok_or_else(
+                    || {
+                        let seg = &m.segments[jm.branches[0].segment];
+                        let nodes: Vec<usize> = jm.branches.iter().map(|b| b.node).collect();
+                        boundary_failed(
+                            state,
+                            format!("junction {} (parent segment {} \"{}\")", jm.id, seg.id, seg.name),
+                            &nodes,
+                        )
+                    },
+                )?;
+            }
+            Ok(())
+        };
+        let terminals = |chars: &mut [Characteristic], sols: &mut [TerminalSolution]| -> Result<(), SolverError> {
+            for (k, tm) in coupling.effectors.terminals.iter().enumerate() {
+                if rates.terminal_fast[k] {
+                    continue;
+                }
+                let i = tm.node;
+                chars[k] = characteristic::outgoing(&step, tm.segment, End::Distal, &old);
+                let cell = HalfCell::new(&step, tm.segment, End::Distal, interface_flux[tm.segment][1], &old);
+                let law = step_law(m, &memory.step, i);
+                sols[k] = terminal::solve(tm, &law, &chars[k], &cell, old.p[i], state.terminal_charge[k], step.pv, dt)
+                    .ok_or_else(|| {
+                        let seg = &m.segments[tm.segment];
+                        boundary_failed(state, format!("terminal on segment {} (\"{}\")", seg.id, seg.name), &[i])
+                    })?;
+            }
+            Ok(())
+        };
+        match (split, pair.as_ref()) {
+            (Some(sp), Some(pair)) => {
+                let (lo, hi) = junctions.split_at_mut(sp.junction);
+                let ((b, t), a) = pair
+                    .join(|| (solve(hi, sp.junction), terminals(terminal_chars, terminal_solutions)), || solve(lo, 0));
+                a?;
+                b?;
+                t?;
+            }
+            _ => {
+                solve(junctions, 0)?;
+                terminals(terminal_chars, terminal_solutions)?;
+            }
+        }
+        for (jn, (jm, jw)) in m.junctions.iter().zip(w.junctions.iter()).enumerate() {
+            if rates.junction_fast[jn] {
                 continue;
             }
-            for (k, b) in jm.branches.iter().enumerate() {
-                let (end, side) = if k == 0 { (End::Distal, 1) } else { (End::Proximal, 0) };
-                jw.scratch.cells[k] = HalfCell::new(&step, b.segment, end, w.interface_flux[b.segment][side], &old);
-                jw.old[0][k] = old.u[b.node];
-                jw.old[1][k] = old.a[b.node];
-                jw.old[2][k] = old.p[b.node];
-                jw.law[k] = step_law(m, &memory.step, b.node);
-            }
-            let branch_old = NodeFields { u: &jw.old[0], a: &jw.old[1], p: &jw.old[2] };
-            junction::solve(jm, &jw.law, &branch_old, m.rho, dt, &mut jw.scratch, &mut jw.ends).ok_or_else(|| {
-                let seg = &m.segments[jm.branches[0].segment];
-                let nodes: Vec<usize> = jm.branches.iter().map(|b| b.node).collect();
-                boundary_failed(
-                    state,
-                    format!("junction {} (parent segment {} \"{}\")", jm.id, seg.id, seg.name),
-                    &nodes,
-                )
-            })?;
             for (b, e) in jm.branches.iter().zip(jw.ends.iter()) {
                 w.u_new[b.node] = e.u;
                 w.a_new[b.node] = e.a;
                 w.p_new[b.node] = e.p;
             }
         }
-        Ok(())
-    }
-
-    /// The terminals (2.3.22)–(2.3.43), with the resistances in force; the volume they passed to the veins (cm³).
-    fn solve_terminals(&mut self, dt: f64) -> Result<f64, SolverError> {
-        let Solver { model: m, state, memory, workspace: w, coupling, .. } = self;
-        let step = step_inputs(m, coupling, memory, dt);
-        let old = NodeFields { u: &state.u, a: &state.a, p: &state.p };
         let mut outflow = 0.0;
         for (k, tm) in coupling.effectors.terminals.iter().enumerate() {
-            if self.rates.terminal_fast[k] {
+            if rates.terminal_fast[k] {
                 continue;
             }
-            let i = tm.node;
-            let cell = HalfCell::new(&step, tm.segment, End::Distal, w.interface_flux[tm.segment][1], &old);
-            let law = step_law(m, &memory.step, i);
-            let sol =
-                terminal::solve(tm, &law, &w.terminal_chars[k], &cell, old.p[i], state.terminal_charge[k], step.pv, dt)
-                    .ok_or_else(|| {
-                        let seg = &m.segments[tm.segment];
-                        boundary_failed(state, format!("terminal on segment {} (\"{}\")", seg.id, seg.name), &[i])
-                    })?;
-            w.u_new[i] = sol.u;
-            w.a_new[i] = sol.a;
-            w.p_new[i] = sol.p;
+            let sol = &w.terminal_solutions[k];
+            w.u_new[tm.node] = sol.u;
+            w.a_new[tm.node] = sol.a;
+            w.p_new[tm.node] = sol.p;
             state.terminal_charge[k] = sol.charge;
             outflow += tm.multiplicity * sol.outflow_volume;
         }
@@ -841,8 +923,14 @@ impl Solver {
             max_beats: opts.max_beats,
             tolerance: opts.steady_tolerance,
         };
+        // Two-thread steps: the second thread lives for the run.
+        if self.split.is_some() {
+            self.pair = super::pair::Pair::new();
+        }
         let mut beats = Beats { solver: self, recorder: &mut recorder, reflex: reflex.as_mut(), observer };
-        let outcome = steady_state::run_to_steady_state(&mut beats, &criterion)?;
+        let outcome = steady_state::run_to_steady_state(&mut beats, &criterion);
+        self.pair = None;
+        let outcome = outcome?;
         let result = RunResult {
             recording: recorder.into_recording(),
             converged: outcome.converged,
@@ -905,16 +993,18 @@ impl PeriodicSystem for Beats<'_> {
 /// workspace's new fields over the step `step`, its interface fluxes recorded; the leakage it loses over the step
 /// (cm³, all its copies): interior nodes as the scheme removes it, end nodes by their half cells at the old
 /// pressure.
-pub(super) fn advance_segment_interior(step: &StepInputs, s: usize, old: NodeFields, w: &mut Workspace) -> f64 {
+pub(super) fn advance_segment_interior(step: &StepInputs, s: usize, old: NodeFields, w: &mut InteriorPart) -> f64 {
     let (m, dt) = (step.model, step.dt);
     let seg = &m.segments[s];
-    let new = NodeFieldsMut { u: &mut w.u_new, a: &mut w.a_new, p: &mut w.p_new };
-    let ex = interior::advance_segment(step, s, old, new, &mut w.interior);
-    w.interface_flux[s] = [ex.proximal_flux, ex.distal_flux];
-    w.interior_speed[s] = ex.max_speed;
+    let f = &mut w.fields;
+    let new = NodeFieldsMut { u: &mut *f.u, a: &mut *f.a, p: &mut *f.p, base: f.base };
+    let ex = interior::advance_segment(step, s, old, new, w.interior);
+    let k = s - w.first_segment;
+    w.interface_flux[k] = [ex.proximal_flux, ex.distal_flux];
+    w.interior_speed[k] = ex.max_speed;
     if !m.wall_viscosity.is_empty() {
-        kelvin_voigt::advance_segment(m, s, dt, &mut w.u_new, &w.a_new, &mut w.viscous);
-        w.interior_speed[s] = f64::NAN;
+        kelvin_voigt::advance_segment(m, s, dt, f.u, f.a, f.base, w.viscous);
+        w.interior_speed[k] = f64::NAN;
     }
     let (phi, pv, p) = (step.phi, step.pv, old.p);
     let ends = [seg.offset, seg.offset + seg.nodes - 1];

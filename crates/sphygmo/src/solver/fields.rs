@@ -14,12 +14,15 @@ pub struct NodeFields<'a> {
     pub p: &'a [f64],
 }
 
-/// The fields at the new time level, written by a step.
+/// The fields at the new time level, written by a step: all nodes, or a contiguous run of them starting at node
+/// `base` (one thread's share of the tree).
 #[derive(Debug)]
 pub struct NodeFieldsMut<'a> {
     pub u: &'a mut [f64],
     pub a: &'a mut [f64],
     pub p: &'a mut [f64],
+    /// The node index of element 0.
+    pub base: usize,
 }
 
 /// What one step reads besides the fields: the model, the leakage coefficients in force, the venous pressure the

@@ -112,7 +112,7 @@ fn advance<L: ElasticLaw, const CREEP: bool>(
     scratch: &mut InteriorScratch,
 ) -> InteriorExchange {
     let StepInputs { model, phi, pv, dt, memory: mem } = *step;
-    let NodeFieldsMut { u: u_new, a: a_new, p: p_new } = new;
+    let NodeFieldsMut { u: u_new, a: a_new, p: p_new, base } = new;
     let seg = &model.segments[s];
     let (o, n) = (seg.offset, seg.nodes);
     let r = dt / seg.dx;
@@ -125,7 +125,8 @@ fn advance<L: ElasticLaw, const CREEP: bool>(
     let (i_now, i_known, i_weight) =
         (&mem.friction_now[o..o + n], &mem.friction_known[o..o + n], &mem.friction_weight[o..o + n]);
     let (gain, hist) = (&mem.creep_gain[o..o + n], &mem.creep_history[o..o + n]);
-    let (u_new, a_new, p_new) = (&mut u_new[o..o + n], &mut a_new[o..o + n], &mut p_new[o..o + n]);
+    let local = o - base..o - base + n;
+    let (u_new, a_new, p_new) = (&mut u_new[local.clone()], &mut a_new[local.clone()], &mut p_new[local]);
 
     // The loops below are elementwise (no reduction, no early exit), so that they vectorize.
     let (pi_mu, steady, rho) = (std::f64::consts::PI * model.mu, model.friction_steady_factor, model.rho);

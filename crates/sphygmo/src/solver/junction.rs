@@ -31,6 +31,9 @@ pub struct JunctionScratch {
     p: Vec<f64>,
     res: Vec<f64>,
     jac: Vec<f64>,
+    /// The branches' time-n pressures of the previous call (NaN before the first): Newton starts from the
+    /// pressures extrapolated linearly in time, which saves about one iteration a step.
+    previous_old_p: Vec<f64>,
 }
 
 impl JunctionScratch {
@@ -49,6 +52,7 @@ impl JunctionScratch {
             p: vec![0.0; branches],
             res: vec![0.0; branches],
             jac: vec![0.0; branches * branches],
+            previous_old_p: vec![f64::NAN; branches],
         }
     }
 }
@@ -80,8 +84,13 @@ pub fn solve(
 ) -> Option<usize> {
     let m = j.branches.len();
     let NodeFields { u: old_u, a: old_a, p: old_p } = *old;
-    let JunctionScratch { chars, cells, p, res, jac } = scratch;
-    p[..m].copy_from_slice(&old_p[..m]);
+    let JunctionScratch { chars, cells, p, res, jac, previous_old_p } = scratch;
+    for k in 0..m {
+        // 2Pⁿ − Pⁿ⁻¹ where the previous call's pressures are known (only the start: the solution is Newton's).
+        let guess = 2.0 * old_p[k] - previous_old_p[k];
+        p[k] = if guess.is_finite() { guess } else { old_p[k] };
+        previous_old_p[k] = old_p[k];
+    }
     // The step tolerance is relative to the pressures, but never below 1e-11 mmHg: at rest at exactly zero gauge
     // pressure (a prescribed inflow that stops, openBF's Pext = Pout = 0), a relative tolerance of 1e-11 dyn/cm²
     // asks for more than round-off in the energy equations allows, and Newton would "fail" on a trivial state.

@@ -30,12 +30,14 @@ impl ViscousScratch {
 
 /// The viscous step on segment `s` of the model, after its interior update: on the interior nodes of the new
 /// state, Q = u·A diffused, and the new velocities Q*/A.
+/// `u_new` and `a_new` hold nodes from `base` on (all of them when `base` is 0).
 pub fn advance_segment(
     model: &super::model::Model,
     s: usize,
     dt: f64,
     u_new: &mut [f64],
     a_new: &[f64],
+    base: usize,
     scratch: &mut ViscousScratch,
 ) {
     let seg = &model.segments[s];
@@ -43,11 +45,11 @@ pub fn advance_segment(
     let m = last - first;
     let mut q = std::mem::take(&mut scratch.q);
     for (k, i) in (first..last).enumerate() {
-        q[k] = u_new[i] * a_new[i];
+        q[k] = u_new[i - base] * a_new[i - base];
     }
     diffuse_flow(&mut q[..m], &model.wall_viscosity[first..last], dt, seg.dx, scratch);
     for (k, i) in (first..last).enumerate() {
-        u_new[i] = q[k] / a_new[i];
+        u_new[i - base] = q[k] / a_new[i - base];
     }
     scratch.q = q;
 }

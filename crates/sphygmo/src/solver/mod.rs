@@ -32,6 +32,7 @@ pub(crate) mod kelvin_voigt;
 pub(crate) mod memory;
 pub(crate) mod model;
 pub(crate) mod multirate;
+pub(crate) mod pair;
 pub(crate) mod parameters;
 pub(crate) mod plausibility;
 pub(crate) mod recorder;

@@ -91,6 +91,10 @@ pub struct SolverOptions {
     /// A closed circulation's start distributed as its 0-D periodic state ([`super::state::WarmStart`]); the
     /// blood volume stays the one `initial_pressure_mmhg` defines. None: the uniform start.
     pub warm_start: Option<super::state::WarmStart>,
+    /// Threads one run's steps use: 1, or 2 (the tree's segments and junctions in two halves of about equal
+    /// nodes, on a pool of its own). For large networks (ADAN56's 8,936 nodes); on small ones the threads'
+    /// handshakes cost more than they save.
+    pub threads: usize,
 }
 
 impl SolverOptions {
@@ -135,6 +139,7 @@ impl Default for SolverOptions {
             baroreflex: None,
             multirate: true,
             warm_start: None,
+            threads: 1,
         }
     }
 }

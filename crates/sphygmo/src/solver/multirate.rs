@@ -235,8 +235,9 @@ impl Solver {
             let step = step_inputs(m, coupling, memory, h);
             // The fast nodes hold their substep state; the slow ones still hold time n.
             let old = NodeFields { u: &state.u, a: &state.a, p: &state.p };
+            let mut whole = w.whole();
             for &s in &cluster.segments {
-                to_veins += advance_segment_interior(&step, s, old, w);
+                to_veins += advance_segment_interior(&step, s, old, &mut whole);
             }
             for &jn in &cluster.junctions {
                 let jm = &m.junctions[jn];

@@ -540,3 +540,21 @@ fn a_warm_start_keeps_the_blood_volume_and_reaches_the_same_periodic_state_soone
         assert!(worst < 1.0, "{}: {worst:.3} mmHg apart", a.name);
     }
 }
+
+#[test]
+fn two_threads_give_the_one_thread_result_exactly() {
+    // Each segment and junction is computed by the same arithmetic whichever thread runs it, so a two-thread run
+    // reproduces the one-thread run bit for bit, conservation included.
+    let net = standard_case();
+    let options = SolverOptions { min_beats: 1, max_beats: 1, ..SolverOptions::default() };
+    let mut one = standard_simulation(options.clone());
+    let mut two = standard_simulation(SolverOptions { threads: 2, ..options });
+    let (r1, r2) = (one.run(&site_probes(&net), &mut ()).unwrap(), two.run(&site_probes(&net), &mut ()).unwrap());
+    assert_eq!(r1.steps, r2.steps);
+    for (a, b) in r1.recording.traces.iter().zip(&r2.recording.traces) {
+        assert_eq!(a.pressure_mmhg, b.pressure_mmhg, "{}", a.name);
+        assert_eq!(a.flow_ml_s, b.flow_ml_s, "{}", a.name);
+    }
+    assert_eq!(one.state().terminal_charge, two.state().terminal_charge);
+    assert!(r2.volume_drift_ml.abs() < 1e-6);
+}
