@@ -9,7 +9,9 @@
 //!   `standard_case_converged`, `standard_case_goal_seconds`, `node_updates_per_second` (nodes·steps/wall of the
 //!   standard case's run), `reference_seconds`, `reference_steps`, `reference_beats`, `reference_converged`,
 //!   `max_site_pressure_difference_mmhg`, `worst_site`, `worst_measure`, `cardiac_output_relative_difference`,
-//!   `passes_accuracy`.
+//!   `passes_accuracy`. Then the stepping before issue #13 in the same process (single-rate, from the uniform
+//!   start; the rest of the code as now, so the ratio understates the gain over the old code):
+//!   `single_rate_uniform_start_seconds`, `_beats`, `_steps`, and `speedup_vs_single_rate_uniform_start`.
 //! - **library**: 16 points of the thesis's library (`library build`'s defaults: grid 4, default ranges, screening
 //!   and physics), evenly spread over the kept points (indices round(k·(n−1)/15)), run one after the other on one
 //!   thread. Keys: `library_seconds_per_run` (mean of the runs' own wall times), `library_points_timed`,
@@ -20,7 +22,9 @@
 //!   DIR`) run as `benchmark run` runs it, but for exactly `--adan56-cycles` cycles (not judged periodic). Keys:
 //!   `adan56_seconds_per_cycle`, `adan56_node_updates_per_second`, `adan56_nodes`, `adan56_steps`, `adan56_cycles`,
 //!   `adan56_root_systolic_mmhg`, `adan56_root_diastolic_mmhg` (the first segment's mid-point over the last cycle),
-//!   `adan56_goal_seconds_per_cycle`. Without the data, an error if the section was asked for by name; with the
+//!   `adan56_goal_seconds_per_cycle`; then the same on two threads (`--threads 2`): `adan56_seconds_per_cycle_2_threads`,
+//!   `adan56_second_core_speedup`, `adan56_2_threads_max_root_pressure_difference_mmhg` (zero: the split computes
+//!   what one thread does). Without the data, an error if the section was asked for by name; with the
 //!   default sections a note on standard error and null for these keys.
 //! - **memory** (slow: minutes): the standard case, fully damped, run for the same number of beats (`--beats`) from
 //!   the same initial state with the thesis's direct history sums over their converged windows and with the
@@ -223,6 +227,10 @@ fn standard() -> Result<(Map<String, Value>, String, f64)> {
     let default_cfl = builder.options().cfl;
     let main = run_simulation(builder, "standard case's run")?;
     let reference = run_simulation(Simulation::builder(&net).cfl(default_cfl / 4.0), "reference run")?;
+    // The stepping before issue #13, in the same process: one rate for the whole tree, the uniform start.
+    let old_way =
+        run_simulation(Simulation::builder(&net).multirate(false).warm_start(false), "single-rate, uniform-start run")?;
+    let o = &old_way.summary;
     let (s, r) = (&main.summary, &reference.summary);
     let mut max_diff = 0.0f64;
     let mut worst_site = String::new();
@@ -266,6 +274,10 @@ fn standard() -> Result<(Map<String, Value>, String, f64)> {
     m.insert("reference_cardiac_output_l_min".into(), json!(r.cardiac_output_l_min));
     m.insert("cardiac_output_relative_difference".into(), json!(co_diff));
     m.insert("passes_accuracy".into(), json!(passes));
+    m.insert("single_rate_uniform_start_seconds".into(), json!(o.wall_seconds));
+    m.insert("single_rate_uniform_start_beats".into(), json!(o.beats));
+    m.insert("single_rate_uniform_start_steps".into(), json!(o.steps));
+    m.insert("speedup_vs_single_rate_uniform_start".into(), json!(o.wall_seconds / s.wall_seconds));
 
     let mut t = String::new();
     let periodic = |c: bool| if c { "periodic" } else { "NOT periodic" };
@@ -274,15 +286,16 @@ fn standard() -> Result<(Map<String, Value>, String, f64)> {
         s.nodes
     ));
     t.push_str(&format!(
-        "{:<24} {:>6} {:>6} {:>10} {:>10} {:>20}\n",
+        "{:<26} {:>6} {:>6} {:>10} {:>10} {:>20}\n",
         "run", "CFL", "beats", "steps", "wall (s)", "node updates per s"
     ));
     for (what, cfl, x, result) in [
         ("default step", default_cfl, s, &main.run),
         ("quarter step (reference)", default_cfl / 4.0, r, &reference.run),
+        ("single rate, uniform start", default_cfl, o, &old_way.run),
     ] {
         t.push_str(&format!(
-            "{:<24} {:>6.4} {:>6} {:>10} {:>10.3} {:>20.3e}  {}\n",
+            "{:<26} {:>6.4} {:>6} {:>10} {:>10.3} {:>20.3e}  {}\n",
             what,
             cfl,
             x.beats,
@@ -295,12 +308,17 @@ fn standard() -> Result<(Map<String, Value>, String, f64)> {
     t.push_str(&format!(
         "largest site pressure difference to the reference: {max_diff:.4} mmHg ({worst_measure} at the {worst_site}; \
          goal ≤ {ACCURACY_GOAL_MMHG} mmHg)\ncardiac output {:.4} L/min against {:.4} L/min: {:.3} % (goal ≤ {} %); \
-         accuracy goals {}\n\n",
+         accuracy goals {}\n",
         s.cardiac_output_l_min,
         r.cardiac_output_l_min,
         100.0 * co_diff,
         100.0 * ACCURACY_GOAL_CO,
         if passes { "met" } else { "NOT met" }
+    ));
+    t.push_str(&format!(
+        "multirate and the warm start: {:.1}× faster than single-rate stepping from the uniform start, in this \
+         process\n\n",
+        o.wall_seconds / s.wall_seconds
     ));
     Ok((m, t, nups))
 }
