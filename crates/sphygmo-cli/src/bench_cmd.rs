@@ -97,9 +97,12 @@ pub struct BenchArgs {
     /// creep window min(this, 3.6·τ2), which converge the sums to about 1e-3.
     #[arg(long, default_value_t = 12.0, value_name = "SECONDS")]
     pub window: f64,
-    /// The direct sums keep every k-th step, as the thesis did ("every 2 or 3 time steps"); 1 keeps all (about 3
-    /// minutes a beat on this machine, and the reference to the fits' accuracy).
-    #[arg(long, default_value_t = 3, value_name = "K")]
+    /// The direct sums keep every k-th step, as the thesis did ("every 2 or 3 time steps"). 1 (the default) keeps
+    /// all: the reference to the fits' accuracy, about 11 s a beat here. Since multirate stepping (issue #13) the
+    /// standard case steps every 0.29 ms, so one kept step is already as coarse in time as every 3rd of the old
+    /// 0.08 ms steps was; a stride of 3 now approximates the lags by 0.86 ms and differs from the recursive sums by
+    /// 0.8 mmHg (0.25 mmHg with all steps kept).
+    #[arg(long, default_value_t = 1, value_name = "K")]
     pub stride: usize,
     /// Print one JSON object (the keys of the sections run) instead of the tables.
     #[arg(long)]
