@@ -13,11 +13,16 @@
 //!    (2.3.30)–(2.3.40);
 //! 3. `advance_interior`: MacCormack on every segment's interior nodes (2.2.11)–(2.2.13);
 //! 4. `solve_boundaries`: junctions (2.3.1)–(2.3.13), terminals (2.3.22)–(2.3.43) and the heart (2.3.14)–(2.3.21)
-//!    at the new time level; `commit` makes it the state and commits the memory terms;
+//!    at the new time level; then `advance_fast`, the short stiff segments that take substeps
+//!    ([`super::multirate`]); `commit` makes it the state and commits the memory terms;
 //! 5. `advance_loop`: the lumped loop (2.4.1)–(2.4.8) advanced, every `loop_interval_steps`, with the averaged
 //!    exchange flows ([`Coupling`]);
-//! 6. `check`: divergence (NaN, non-positive area, pressure outside −50…400 mmHg, supercritical flow, Courant
-//!    number above 1).
+//! 6. `scan`: divergence (NaN, non-positive area, pressure outside −50…400 mmHg, supercritical flow, Courant
+//!    number above 1) and the Courant limits the next step is planned with; the interior nodes were tested by the
+//!    corrector as it computed them, the end nodes are tested here.
+//!
+//! With `SolverOptions::threads` = 2, phases 3 and 4 run on two threads, each on its half of the tree
+//! ([`super::pair`]), with results identical to one thread's.
 
 use super::characteristic::{self, Characteristic, End, HalfCell};
 use super::coupling::{BoundaryExchange, Coupling};
