@@ -53,6 +53,7 @@ pub use memory::MemoryKind;
 pub use model::{Friction, Model, SolverOptions, Wall};
 pub use parameters::{ParameterError, ParameterInfo, Parameters, PARAMETERS};
 pub use recorder::{Probe, Recording, Trace};
+pub use state::WarmStart;
 
 #[cfg(test)]
 pub(crate) mod tests;

@@ -85,10 +85,10 @@ pub struct SolverOptions {
     /// The baroreflex (Section 2.5), off by default: its parameters and the probe whose beat-mean pressure it
     /// senses (the carotid sinus).
     pub baroreflex: Option<(crate::lumped::baroreflex::BaroreflexParams, super::recorder::Probe)>,
-    /// Multirate stepping ([`super::multirate`]): segments whose Courant limit is far below the rest of the tree's
+    /// Multirate stepping (`solver::multirate`): segments whose Courant limit is far below the rest of the tree's
     /// take substeps instead of setting the global step. On by default; off reproduces single-rate stepping.
     pub multirate: bool,
-    /// A closed circulation's start distributed as its 0-D periodic state ([`super::state::WarmStart`]); the
+    /// A closed circulation's start distributed as its 0-D periodic state ([`super::WarmStart`]); the
     /// blood volume stays the one `initial_pressure_mmhg` defines. None: the uniform start.
     pub warm_start: Option<super::state::WarmStart>,
     /// Threads one run's steps use: 1, or 2 (the tree's segments and junctions in two halves of about equal
