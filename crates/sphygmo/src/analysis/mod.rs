@@ -24,6 +24,7 @@ pub mod beats;
 pub mod features;
 pub mod hemodynamics;
 pub mod impedance;
+pub mod markers;
 pub mod pwv;
 pub mod record;
 pub mod separation;
