@@ -46,8 +46,8 @@ use crate::simulate_cmd::flag_error;
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, Parser, ValueEnum};
 use serde_json::{json, Map, Value};
-use sphygmo::estimate::library::{plan, LibraryPhysics, RunOutcome};
-use sphygmo::solver::{MemoryKind, Probe, RunResult, SolverOptions};
+use sphygmo::estimate::library::{plan, RunOutcome};
+use sphygmo::solver::{MemoryKind, Probe, RunResult};
 use sphygmo::{Network, Simulation, SimulationResult};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -339,10 +339,7 @@ fn library() -> Result<(Map<String, Value>, String)> {
         .context("library build's default arguments")?
         .build;
     let net = args.network.load()?;
-    let mut options =
-        SolverOptions { cfl: args.cfl, steady_tolerance: args.tolerance, max_beats: args.beats, ..Default::default() };
-    args.physics.apply(&mut options, &net)?;
-    let physics = LibraryPhysics::from_options(&options)?;
+    let physics = args.library_physics(&net)?;
     let (_space, grid, criteria) = args.screened.resolve()?;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
     let started = Instant::now();

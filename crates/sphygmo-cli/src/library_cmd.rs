@@ -75,6 +75,21 @@ pub struct BuildArgs {
     pub screened: ScreenedSpaceArgs,
 }
 
+impl BuildArgs {
+    /// The physics of the library these arguments build on `net`: the run control given, the description's or the
+    /// flags' friction and wall.
+    pub(crate) fn library_physics(&self, net: &Network) -> Result<LibraryPhysics> {
+        let mut options = SolverOptions {
+            cfl: self.cfl,
+            steady_tolerance: self.tolerance,
+            max_beats: self.beats,
+            ..Default::default()
+        };
+        self.physics.apply(&mut options, net)?;
+        Ok(LibraryPhysics::from_options(&options)?)
+    }
+}
+
 #[derive(Args)]
 pub struct MergeArgs {
     /// The merged library's folder: must not exist, or be empty.
@@ -140,10 +155,7 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
         bail!("--beats must be at least 2");
     }
     let net = args.network.load()?;
-    let mut options =
-        SolverOptions { cfl: args.cfl, steady_tolerance: args.tolerance, max_beats: args.beats, ..Default::default() };
-    args.physics.apply(&mut options, &net)?;
-    let physics = LibraryPhysics::from_options(&options)?;
+    let physics = args.library_physics(&net)?;
     let (_space, grid, criteria) = args.screened.resolve()?;
     // The arguments checked, the lock before anything reads or writes the folder (and before the screening, so that
     // a refused build stops at once).

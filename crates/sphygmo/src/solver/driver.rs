@@ -33,7 +33,7 @@ use super::interior;
 use super::junction;
 use super::kelvin_voigt;
 use super::memory::Memory;
-use super::model::{Friction, HeartModel, Model, Wall};
+use super::model::{Friction, HeartModel, JunctionModel, Model, TerminalModel, Wall};
 use super::multirate::Rates;
 use super::recorder::{Probe, Recorder, Recording};
 use super::state::{AorticValve, LeftVentricle, LumpedState, State};
@@ -310,20 +310,10 @@ impl Solver {
         solver
     }
 
-    /// Per segment, the smallest dx/(|u| + c) over its nodes at the present state (s).
+    /// Per segment, the smallest dx/(|u| + c) over its nodes at the present state (s; 0 where a node is unsound):
+    /// the scan's own computation, over every node.
     fn segment_limits(&self) -> Vec<f64> {
-        let (m, s, st) = (&self.model, &self.state, &self.memory.step);
-        m.segments
-            .iter()
-            .map(|seg| {
-                (seg.offset..seg.offset + seg.nodes)
-                    .map(|i| {
-                        let c = m.law[i].wave_speed_of_state(s.p[i], s.a[i], st.creep_history_now[i]);
-                        seg.dx / (s.u[i].abs() + c)
-                    })
-                    .fold(f64::INFINITY, f64::min)
-            })
-            .collect()
+        (0..self.model.segments.len()).map(|sn| self.segment_courant_limit(sn)).collect()
     }
 
     /// The segments that take substeps (indices), empty when the run is single-rate.
@@ -430,7 +420,9 @@ impl Solver {
 
     /// Mutable access to the state, to set up verification cases with their own initial conditions.
     pub fn state_mut(&mut self) -> &mut State {
+        // The limits and the interior's measured speeds no longer describe the state.
         self.limits = None;
+        self.workspace.interior_speed.fill(f64::NAN);
         &mut self.state
     }
 
@@ -581,17 +573,8 @@ impl Solver {
                 }
                 let [ou, oa, op] = &jw.old;
                 let branch_old = NodeFields { u: ou, a: oa, p: op };
-                junction::solve(jm, &jw.law, &branch_old, m.rho, dt, &mut jw.scratch, &mut jw.ends).ok_or_else(
-                    || {
-                        let seg = &m.segments[jm.branches[0].segment];
-                        let nodes: Vec<usize> = jm.branches.iter().map(|b| b.node).collect();
-                        boundary_failed(
-                            state,
-                            format!("junction {} (parent segment {} \"{}\")", jm.id, seg.id, seg.name),
-                            &nodes,
-                        )
-                    },
-                )?;
+                junction::solve(jm, &jw.law, &branch_old, m.rho, dt, &mut jw.scratch, &mut jw.ends)
+                    .ok_or_else(|| junction_failed(m, state, jm))?;
             }
             Ok(())
         };
@@ -605,10 +588,7 @@ impl Solver {
                 let cell = HalfCell::new(&step, tm.segment, End::Distal, interface_flux[tm.segment][1], &old);
                 let law = step_law(m, &memory.step, i);
                 sols[k] = terminal::solve(tm, &law, &chars[k], &cell, old.p[i], state.terminal_charge[k], step.pv, dt)
-                    .ok_or_else(|| {
-                        let seg = &m.segments[tm.segment];
-                        boundary_failed(state, format!("terminal on segment {} (\"{}\")", seg.id, seg.name), &[i])
-                    })?;
+                    .ok_or_else(|| terminal_failed(m, state, tm))?;
             }
             Ok(())
         };
@@ -1048,6 +1028,19 @@ fn implausibility(r: &RunResult, ventricle_drives: bool) -> Option<String> {
 #[inline]
 pub(super) fn step_law(m: &Model, st: &super::memory::StepMemory, i: usize) -> super::tube_law::TubeLaw {
     m.law[i].with_creep(st.creep_gain[i], st.creep_history[i])
+}
+
+/// A junction whose Newton iteration failed, named by its parent segment.
+pub(super) fn junction_failed(m: &Model, state: &State, jm: &JunctionModel) -> SolverError {
+    let seg = &m.segments[jm.branches[0].segment];
+    let nodes: Vec<usize> = jm.branches.iter().map(|b| b.node).collect();
+    boundary_failed(state, format!("junction {} (parent segment {} \"{}\")", jm.id, seg.id, seg.name), &nodes)
+}
+
+/// A terminal whose Newton iteration failed, named by its segment.
+pub(super) fn terminal_failed(m: &Model, state: &State, tm: &TerminalModel) -> SolverError {
+    let seg = &m.segments[tm.segment];
+    boundary_failed(state, format!("terminal on segment {} (\"{}\")", seg.id, seg.name), &[tm.node])
 }
 
 /// A boundary that failed, with the time-n state of its end nodes in clinical units.

@@ -24,7 +24,9 @@
 //! global step.
 
 use super::characteristic::{self, End, HalfCell};
-use super::driver::{advance_segment_interior, boundary_failed, step_inputs, step_law, Solver, SolverError, StepPlan};
+use super::driver::{
+    advance_segment_interior, junction_failed, step_inputs, step_law, terminal_failed, Solver, SolverError, StepPlan,
+};
 use super::fields::{NodeFields, StepInputs};
 use super::junction;
 use super::memory::{Memory, StepMemory};
@@ -261,17 +263,8 @@ impl Solver {
                 }
                 let [ou, oa, op] = &jw.old;
                 let branch_old = NodeFields { u: ou, a: oa, p: op };
-                junction::solve(jm, &jw.law, &branch_old, m.rho, h, &mut jw.scratch, &mut jw.ends).ok_or_else(
-                    || {
-                        let seg = &m.segments[jm.branches[0].segment];
-                        let nodes: Vec<usize> = jm.branches.iter().map(|b| b.node).collect();
-                        boundary_failed(
-                            state,
-                            format!("junction {} (parent segment {} \"{}\")", jm.id, seg.id, seg.name),
-                            &nodes,
-                        )
-                    },
-                )?;
+                junction::solve(jm, &jw.law, &branch_old, m.rho, h, &mut jw.scratch, &mut jw.ends)
+                    .ok_or_else(|| junction_failed(m, state, jm))?;
                 for (kb, (b, e)) in jm.branches.iter().zip(jw.ends.iter()).enumerate() {
                     w.u_new[b.node] = e.u;
                     w.a_new[b.node] = e.a;
@@ -288,10 +281,7 @@ impl Solver {
                 let cell = HalfCell::new(&step, tm.segment, End::Distal, w.interface_flux[tm.segment][1], &old);
                 let law = step_law(m, &memory.step, i);
                 let sol = terminal::solve(tm, &law, &ch, &cell, old.p[i], state.terminal_charge[tk], step.pv, h)
-                    .ok_or_else(|| {
-                        let seg = &m.segments[tm.segment];
-                        boundary_failed(state, format!("terminal on segment {} (\"{}\")", seg.id, seg.name), &[i])
-                    })?;
+                    .ok_or_else(|| terminal_failed(m, state, tm))?;
                 w.terminal_chars[tk] = ch;
                 w.u_new[i] = sol.u;
                 w.a_new[i] = sol.a;
