@@ -80,7 +80,9 @@ def test_the_gil_is_released_while_the_model_runs():
     out = {}
 
     def work():
-        out["result"] = net.simulate(beats=2, friction="poiseuille", wall="elastic", allow_unconverged=True)
+        # The default physics (Zielke friction, viscoelastic wall): two beats take about 0.3 s since the solver's
+        # speed-up (issue #13), long enough for Python to tick alongside; the elastic Poiseuille run now takes 0.1 s.
+        out["result"] = net.simulate(beats=2, allow_unconverged=True)
         done.set()
 
     ticks = 0
@@ -91,5 +93,5 @@ def test_the_gil_is_released_while_the_model_runs():
         ticks += 1
     worker.join()
     assert out["result"].summary["beats"] == 2
-    # A run of two beats takes about a second: Python ran alongside it all the while.
+    # Python ran alongside the run all the while.
     assert ticks > 20, ticks
