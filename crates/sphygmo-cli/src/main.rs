@@ -12,6 +12,7 @@ mod lumped_cmd;
 mod network_cmd;
 mod output;
 mod plot;
+mod screen_cmd;
 mod selftest_cmd;
 mod simulate_cmd;
 mod space_cmd;
@@ -78,6 +79,10 @@ enum Command {
     /// The estimation's self-test (Section 4.5.4): the thesis's 19 cases or N random physiological points,
     /// simulated, estimated, and scored as |estimated − true| / range against the thesis's Tables 4.12–4.14.
     Selftest(selftest_cmd::SelftestArgs),
+    /// The one-at-a-time screening of Table 4.1's 27 parameters (Section 4.2.2): each at ±0.1 of its range, the
+    /// change of eight site waveforms by (4.2.2) (in %), ranked beside the thesis's Table 4.2 with Spearman's ρ;
+    /// `--json`, `--out DIR` (CSV and bar charts).
+    Screen(screen_cmd::ScreenArgs),
     /// Two runs of `simulate --out` side by side: CO (L/min), SV (ml), EF, HR (bpm), LV volumes (ml), every common
     /// site's pressures (mmHg) and mean flow (ml/s), PWV (m/s) and the waveform markers, with B − A and the
     /// relative difference; `--plot DIR` overlays each site's pressure and flow; `--json`.
@@ -124,6 +129,7 @@ fn main() -> ExitCode {
         Command::Estimate(args) => estimate_cmd::run(args),
         Command::Selftest(args) => selftest_cmd::run(args),
         Command::Compare(args) => compare_cmd::run(args),
+        Command::Screen(args) => screen_cmd::run(args),
         Command::Import(cmd) => import_cmd::run(cmd),
         Command::Benchmark(cmd) => benchmark_cmd::run(cmd),
     };

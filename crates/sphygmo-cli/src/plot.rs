@@ -255,3 +255,70 @@ fn draw<DB: DrawingBackend>(
     }
     Ok(())
 }
+
+/// One horizontal bar chart: a label per bar and one value per panel (e.g. this run's measure and a published
+/// one), each panel on its own scale; a NaN value draws no bar.
+pub struct BarPanel {
+    pub x_label: String,
+    pub values: Vec<f64>,
+}
+
+struct Bars<'a> {
+    title: &'a str,
+    labels: &'a [String],
+    panels: &'a [BarPanel],
+}
+
+impl Figure for Bars<'_> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        root.fill(&WHITE)?;
+        let body = root.titled(self.title, (FONT, 22))?;
+        let areas = body.split_evenly((1, self.panels.len()));
+        let n = self.labels.len();
+        for (k, (panel, area)) in self.panels.iter().zip(&areas).enumerate() {
+            let hi = panel.values.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max).max(1e-12) * 1.08;
+            let labels = self.labels;
+            let mut chart = ChartBuilder::on(area)
+                .margin(10)
+                .x_label_area_size(45)
+                .y_label_area_size(if k == 0 { 170 } else { 10 })
+                .build_cartesian_2d(0.0..hi, -0.5..(n as f64 - 0.5))?;
+            chart
+                .configure_mesh()
+                .disable_y_mesh()
+                .x_desc(panel.x_label.as_str())
+                .axis_desc_style((FONT, 15))
+                .label_style((FONT, 13))
+                .y_labels(n)
+                // The first bar at the top: row i is drawn at y = n − 1 − i.
+                .y_label_formatter(&|y| {
+                    let i = (n as f64 - 1.0 - y).round();
+                    if k == 0 && i >= 0.0 && (i as usize) < n && (y - y.round()).abs() < 1e-6 {
+                        labels[i as usize].clone()
+                    } else {
+                        String::new()
+                    }
+                })
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()?;
+            let color = COLORS[k % COLORS.len()];
+            chart.draw_series(panel.values.iter().enumerate().filter(|(_, v)| v.is_finite()).map(|(i, &v)| {
+                let y = (n - 1 - i) as f64;
+                Rectangle::new([(0.0, y - 0.38), (v, y + 0.38)], color.filled())
+            }))?;
+        }
+        Ok(())
+    }
+}
+
+/// Horizontal bars, one row per label (the first at the top), one panel per [`BarPanel`] side by side.
+pub fn bar_chart(path_without_ext: &Path, title: &str, labels: &[String], panels: &[BarPanel]) -> Result<[PathBuf; 2]> {
+    if labels.is_empty() || panels.is_empty() || panels.iter().any(|p| p.values.len() != labels.len()) {
+        return Err(anyhow!("nothing to plot in {}", path_without_ext.display()));
+    }
+    let size = (420 + 330 * panels.len() as u32, 24 * labels.len() as u32 + 110);
+    render(path_without_ext, size, &Bars { title, labels, panels })
+}

@@ -9,6 +9,7 @@
 //! - [`shepard`]: Renka's modified quadratic Shepard interpolation in n dimensions, the surrogates of Section 4.5.2.
 //! - [`inversion`]: one surrogate per pulse feature, and the bounded minimization of the relative feature misfit
 //!   (5.1) with any parameters fixed (Section 4.5.3); the non-dimensionalization (4.3.1)–(4.3.5).
+//! - [`screening`]: the one-at-a-time screening of Table 4.1's 27 parameters (Section 4.2.2, Table 4.2).
 //! - [`selftest`]: the self-test of Section 4.5.4 on the thesis's Table 4.7 or on random physiological points.
 //! - `test_model` (with the `test-utils` feature, and in the crate's tests): quadratic features and a library of
 //!   them, whose inversion is known exactly.
@@ -16,6 +17,7 @@
 pub mod inversion;
 pub mod library;
 pub mod pulse;
+pub mod screening;
 pub mod selftest;
 pub mod shepard;
 pub mod space;

@@ -293,7 +293,7 @@ pub fn set_estimation_parameter(
     let (name, model_value) = match axis {
         Axis::HeartRate => ("hr", value),
         Axis::ElvMax => ("elv_max", cgs_to_mmhg_per_ml(value)),
-        Axis::Omega => ("omega", value),
+        Axis::Omega => ("omega", 100.0 * value),
         Axis::Cvp => ("pv", value),
         Axis::Svr => ("svr_scale", value / cgs_to_pru(network.peripheral_resistance_cgs())),
         Axis::Edv => {
@@ -499,7 +499,7 @@ mod tests {
             svr_pru: 1.2,
         };
         let (m, edv) = model_parameters(&net, &base, &p).unwrap();
-        assert_eq!((m.hr_bpm, m.omega, m.pv_mmhg, edv), (60.0, 0.4, 5.0, 100.0));
+        assert_eq!((m.hr_bpm, m.omega_percent, m.pv_mmhg, edv), (60.0, 40.0, 5.0, 100.0));
         assert!((m.elv_max_mmhg_ml - 6000.0 / 1333.22).abs() < 1e-12);
         assert!((m.svr_scale * cgs_to_pru(net.peripheral_resistance_cgs()) - 1.2).abs() < 1e-12);
         assert_eq!(m.sigma_s_ml, base.sigma_s_ml);

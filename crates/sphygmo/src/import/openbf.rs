@@ -469,6 +469,7 @@ pub fn import(yaml: &str, inlet: &[(f64, f64)]) -> Result<Imported, ImportError>
             compliance_ml_mmhg: None,
             characteristic_impedance_pru: None,
             reflection_coefficient: None,
+            splanchnic: false,
         };
         let terminal = match (v.Rt, v.R1, v.R2, v.Cc) {
             (Some(rt), None, None, None) => Terminal { reflection_coefficient: Some(rt), ..blank },

@@ -316,7 +316,8 @@ impl LumpedModel {
         let terminal_compliance: f64 = model.terminals.iter().map(|t| t.multiplicity * t.cs).sum();
         let tree = network.tree_compliance_cgs() * params.length_scale / params.stiffness_scale;
         let compliance = tree + terminal_compliance + model.heart.c_sinus;
-        let resistance_network = network.peripheral_resistance_cgs();
+        // At svr_scale 1 (the baroreflex scales it), with the splanchnic share in force.
+        let resistance_network = params.peripheral_resistance_cgs(network) / params.svr_scale;
         let edv = match circulation {
             Circulation::Reduced { edv_ml } => edv_ml,
             Circulation::Closed => 0.0,

@@ -90,6 +90,8 @@ pub struct TerminalParameters {
     pub compliance_cgs: f64,
     /// The mean flow it passes at the reference state (ml/s).
     pub flow_ml_s: f64,
+    /// A splanchnic bed (the description's `splanchnic`).
+    pub splanchnic: bool,
 }
 
 fn trapezoid(f: &[f64], dx: f64) -> f64 {
@@ -256,6 +258,7 @@ pub(crate) fn derive(
                     resistance_cgs: 0.0,
                     compliance_cgs: 0.0,
                     flow_ml_s: flow,
+                    splanchnic: term.splanchnic,
                 });
                 flow
             } else {
@@ -304,6 +307,7 @@ pub(crate) fn derive(
                     resistance_cgs: rs,
                     compliance_cgs: compliance,
                     flow_ml_s: flow,
+                    splanchnic: term.splanchnic,
                 });
                 flow
             }

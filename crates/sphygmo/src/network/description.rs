@@ -355,6 +355,10 @@ pub struct Terminal {
     /// Range: [−1, 1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reflection_coefficient: Option<f64>,
+    /// The bed belongs to the splanchnic circulation (the gut's organs): Table 4.1's parameter 26 (the autonomic
+    /// axis, `splanchnic_scale`) scales its share of the cardiac output.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub splanchnic: bool,
 }
 
 /// The heart: a time-varying-elastance left ventricle feeding the root segment (2.3.14)–(2.3.21), and the right

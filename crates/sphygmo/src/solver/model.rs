@@ -309,10 +309,14 @@ pub struct Model {
 }
 
 impl Model {
-    pub fn new(network: &Network, params: &Parameters, options: SolverOptions) -> Model {
+    pub fn new(network: &Network, params: &Parameters, mut options: SolverOptions) -> Model {
         let d = network.description();
         let rho = d.blood.density_g_cm3;
-        let mu = d.blood.viscosity_poise;
+        let mu = params.viscosity_poise();
+        // Table 4.1's parameter 12, where set, is the wall's creep amplitude (τ1, τ2 stay the options').
+        if let (Wall::Viscoelastic(c), Some(a)) = (options.wall, params.creep_amplitude()) {
+            options.wall = Wall::Viscoelastic(CreepParameters { a, ..c });
+        }
         let p_ref = mmhg_to_dyn_cm2(d.reference.pressure_mmhg);
         let b = d.wall.as_ref().map_or(0.0, |w| w.wave_speed_pressure_slope_per_mmhg) / crate::units::DYN_CM2_PER_MMHG;
         let stiffness = params.stiffness_scale.sqrt();
@@ -392,7 +396,7 @@ impl Model {
                 } else {
                     0.0
                 };
-                let kc = daughter.contraction;
+                let kc = params.contraction_coefficient(daughter.contraction);
                 branches.push(BranchModel {
                     segment: di,
                     node: segments[di].offset,
@@ -411,12 +415,18 @@ impl Model {
             .iter()
             .map(|t| {
                 let sm = &segments[t.segment];
+                let z0 = t.z0_cgs * stiffness;
+                let mut rs = t.resistance_cgs * params.svr_scale;
+                if t.splanchnic {
+                    // The bed's flow at the reference pressure scales: (Z0 + Rs) divided by the factor.
+                    rs = (z0 + rs) / params.effective_splanchnic_scale() - z0;
+                }
                 TerminalModel {
                     segment: t.segment,
                     node: sm.offset + sm.nodes - 1,
-                    z0: t.z0_cgs * stiffness,
-                    rs: t.resistance_cgs * params.svr_scale,
-                    cs: t.compliance_cgs / params.stiffness_scale,
+                    z0,
+                    rs,
+                    cs: t.compliance_cgs * params.terminal_compliance_factor() / params.stiffness_scale,
                     multiplicity: sm.multiplicity,
                 }
             })
@@ -424,16 +434,16 @@ impl Model {
 
         // With a prescribed inflow and no [heart], the heart model only carries the period and the root; its
         // ventricles (the standard case's nominal ones, in `params`) are never stepped.
-        let (valve_inertance_radii, closing_volume, rv_v0) = match &d.heart {
-            Some(h) => (h.valve_inertance_length_radii, h.valve_closing_volume_ml, h.right.v0_ml),
-            None => (3.0, 0.0, 0.0),
+        let (valve_inertance_radii, closing_volume) = match &d.heart {
+            Some(h) => (h.valve_inertance_length_radii, h.valve_closing_volume_ml),
+            None => (3.0, 0.0),
         };
         let root = network.root();
         let root_radius = (network.geometry()[root].area0_cm2[0] / std::f64::consts::PI).sqrt();
         let heart = HeartModel {
             period: bpm_to_period_s(params.hr_bpm),
             beat_start: 0.0,
-            omega: params.omega,
+            omega: params.systolic_fraction(),
             pth: mmhg_to_dyn_cm2(params.pth_mmhg),
             left: VentricleModel {
                 e_max: mmhg_per_ml_to_cgs(params.elv_max_mmhg_ml),
@@ -444,7 +454,7 @@ impl Model {
             right: VentricleModel {
                 e_max: mmhg_per_ml_to_cgs(params.rv_emax_mmhg_ml),
                 e_min: mmhg_per_ml_to_cgs(params.rv_emin_mmhg_ml),
-                v0: rv_v0,
+                v0: params.rv_v0_ml,
                 sigma: 0.0,
             },
             c_sinus: if d.heart.is_some() { ml_per_mmhg_to_cgs(params.c_sinus_ml_mmhg) } else { 0.0 },
@@ -453,14 +463,15 @@ impl Model {
             segment: root,
             node: segments[root].offset,
         };
-        let lumped = d.lumped_loop.as_ref().map(|l| LoopModel {
-            c_v: ml_per_mmhg_to_cgs(l.venous_compliance_ml_mmhg),
-            r_v: pru_to_cgs(l.venous_resistance_pru),
-            r_ro: pru_to_cgs(l.right_outflow_resistance_pru),
-            c_pa: ml_per_mmhg_to_cgs(l.pulmonary_artery_compliance_ml_mmhg),
-            r_pa: pru_to_cgs(l.pulmonary_artery_resistance_pru),
-            c_pv: ml_per_mmhg_to_cgs(l.pulmonary_venous_compliance_ml_mmhg),
-            r_pv: pru_to_cgs(l.pulmonary_venous_resistance_pru),
+        // The loop's values are the parameters' (Table 4.1, 14–20), which start from the description's `[loop]`.
+        let lumped = d.lumped_loop.as_ref().map(|_| LoopModel {
+            c_v: ml_per_mmhg_to_cgs(params.c_v_ml_mmhg),
+            r_v: pru_to_cgs(params.r_v_pru),
+            r_ro: pru_to_cgs(params.r_ro_pru),
+            c_pa: ml_per_mmhg_to_cgs(params.c_pa_ml_mmhg),
+            r_pa: pru_to_cgs(params.r_pa_pru),
+            c_pv: ml_per_mmhg_to_cgs(params.c_pv_ml_mmhg),
+            r_pv: pru_to_cgs(params.r_pv_pru),
             venous_unstressed_change: 0.0,
         });
         let friction_steady_factor = options.friction.steady_factor();
@@ -484,7 +495,7 @@ impl Model {
             lumped,
             friction_steady_factor,
             options,
-            peripheral_resistance_pru: crate::units::cgs_to_pru(network.peripheral_resistance_cgs()) * params.svr_scale,
+            peripheral_resistance_pru: crate::units::cgs_to_pru(params.peripheral_resistance_cgs(network)),
         };
         match &d.inlet {
             Some(i) => model.with_prescribed_inflow(

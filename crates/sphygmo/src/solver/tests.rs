@@ -93,6 +93,7 @@ fn reflection_coefficient_terminal_reflects_rt() {
             compliance_ml_mmhg: None,
             characteristic_impedance_pru: None,
             reflection_coefficient: Some(rt),
+            splanchnic: false,
         };
         let net = Network::new(d).unwrap();
         let probe = Probe { name: "m".into(), segment: 0, position: 300.0 };

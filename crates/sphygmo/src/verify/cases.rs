@@ -109,6 +109,7 @@ pub fn tube_network(tubes: &[Tube], outlet: Outlet, dx_cm: f64, viscosity_poise:
                 compliance_ml_mmhg: (outlet.time_constant_s <= 0.0).then_some(1e-9),
                 characteristic_impedance_pru: outlet.open.then_some(0.0),
                 reflection_coefficient: None,
+                splanchnic: false,
             }
         })
         .collect();
@@ -127,6 +128,7 @@ fn placeholder_terminals(leaves: &[usize]) -> Vec<Terminal> {
             compliance_ml_mmhg: Some(1e-9),
             characteristic_impedance_pru: None,
             reflection_coefficient: None,
+            splanchnic: false,
         })
         .collect()
 }
