@@ -2,19 +2,19 @@
 //! beside the thesis's Table 4.2 with the rank correlation between the two; `--global` adds Sobol indices.
 
 use crate::network_cmd::NetworkArg;
-use crate::output::{InputRecord, OutputSet, command_line};
-use crate::plot::{BarPanel, bar_chart};
-use crate::simulate_cmd::{PhysicsArgs, flag_error, reduced_parameters_from};
-use anyhow::{Context, Result, bail};
+use crate::output::{command_line, InputRecord, OutputSet};
+use crate::plot::{bar_chart, BarPanel};
+use crate::simulate_cmd::{flag_error, reduced_parameters_from, PhysicsArgs};
+use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use sphygmo::Simulation;
 use sphygmo::estimate::screening::{
-    ParameterScreening, ScreenedWaveforms, ScreeningOptions, THESIS_SCREENING_SITES, THESIS_TABLE_4_2,
-    screen_parameters, screened_waveforms, spearman, thesis_screening,
+    screen_parameters, screened_waveforms, spearman, thesis_screening, ParameterScreening, ScreenedWaveforms,
+    ScreeningOptions, THESIS_SCREENING_SITES, THESIS_TABLE_4_2,
 };
 use sphygmo::network::Network;
 use sphygmo::solver::{Parameters, SolverOptions};
+use sphygmo::Simulation;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -120,8 +120,7 @@ pub fn run(args: ScreenArgs) -> Result<ExitCode> {
         out.write("screening.csv", csv(&screening).as_bytes())?;
         let ranked = screening.ranked();
         let labels: Vec<String> = ranked.iter().map(|p| format!("{:>2} {}", p.number, p.name)).collect();
-        let thesis: Vec<f64> =
-            ranked.iter().map(|p| thesis_screening(p.number).map_or(f64::NAN, |(_, e)| e)).collect();
+        let thesis: Vec<f64> = ranked.iter().map(|p| thesis_screening(p.number).map_or(f64::NAN, |(_, e)| e)).collect();
         let files = bar_chart(
             &out.staging_dir().join("screening"),
             &format!("One-at-a-time screening, ±{} of each range (Section 4.2.2)", args.step),
@@ -181,22 +180,11 @@ fn table(s: &ParameterScreening, rho: f64, wall_s: f64, threads: usize) -> Strin
     let _ = writeln!(
         out,
         "{:>4} {:>3} {:<17} {:<8} {:>11} {:>11} {:>11} {:>9} {:>9}   {:>6} {:>9}",
-        "rank",
-        "#",
-        "name",
-        "unit",
-        "nominal",
-        "low",
-        "high",
-        "ε (%)",
-        "RMS (%)",
-        "thesis",
-        "thesis ε"
+        "rank", "#", "name", "unit", "nominal", "low", "high", "ε (%)", "RMS (%)", "thesis", "thesis ε"
     );
     for p in s.ranked() {
-        let (tr, te) = thesis_screening(p.number).map_or((String::new(), String::new()), |(r, e)| {
-            (r.to_string(), format!("{e:.2}"))
-        });
+        let (tr, te) = thesis_screening(p.number)
+            .map_or((String::new(), String::new()), |(r, e)| (r.to_string(), format!("{e:.2}")));
         let _ = writeln!(
             out,
             "{:>4} {:>3} {:<17} {:<8} {:>11.5} {:>11.5} {:>11.5} {:>9.3} {:>9.3}   {:>6} {:>9}{}",
@@ -221,7 +209,8 @@ fn table(s: &ParameterScreening, rho: f64, wall_s: f64, threads: usize) -> Strin
         .filter_map(|(n, _)| s.parameters.iter().find(|p| p.number == *n).map(|p| p.name.to_string()))
         .collect();
     let common = ours.iter().filter(|n| thesis.contains(n)).count();
-    let _ = writeln!(out, "Spearman ρ against Table 4.2: {rho:.3} (over the parameters that ran; ties at average ranks)");
+    let _ =
+        writeln!(out, "Spearman ρ against Table 4.2: {rho:.3} (over the parameters that ran; ties at average ranks)");
     let _ = writeln!(out, "top six: {} | Table 4.2: {} ({common} in common)", ours.join(", "), thesis.join(", "));
     let _ = writeln!(out, "{} model runs in {wall_s:.1} s on {threads} thread(s)", s.runs);
     out
@@ -264,7 +253,11 @@ fn json(s: &ParameterScreening, rho: f64, wall_s: f64, threads: usize) -> serde_
 }
 
 fn finite(x: f64) -> serde_json::Value {
-    if x.is_finite() { serde_json::json!(x) } else { serde_json::Value::Null }
+    if x.is_finite() {
+        serde_json::json!(x)
+    } else {
+        serde_json::Value::Null
+    }
 }
 
 fn csv(s: &ParameterScreening) -> String {
@@ -274,11 +267,22 @@ fn csv(s: &ParameterScreening) -> String {
     }
     out.push_str(",failed\n");
     for p in &s.parameters {
-        let (tr, te) = thesis_screening(p.number).map_or((String::new(), String::new()), |(r, e)| (r.to_string(), e.to_string()));
+        let (tr, te) =
+            thesis_screening(p.number).map_or((String::new(), String::new()), |(r, e)| (r.to_string(), e.to_string()));
         let _ = write!(
             out,
             "{},{},{},{},{},{},{},{},{},{},{}",
-            p.number, p.name, p.unit, p.nominal, p.low.value, p.high.value, p.mean_rms_error, p.mean_rms_percent, p.rank, tr, te
+            p.number,
+            p.name,
+            p.unit,
+            p.nominal,
+            p.low.value,
+            p.high.value,
+            p.mean_rms_error,
+            p.mean_rms_percent,
+            p.rank,
+            tr,
+            te
         );
         for e in &p.site_errors {
             let _ = write!(out, ",{e}");

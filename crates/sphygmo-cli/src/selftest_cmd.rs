@@ -39,6 +39,11 @@ pub struct SelftestArgs {
     /// The site whose pressure is read.
     #[arg(long, default_value = "radial")]
     pub site: String,
+    /// Set one of the other (non-estimated) parameters of the simulated cases, NAME=VALUE in clinical units
+    /// (repeatable; `simulate --list-params` lists the 27 of Table 4.1): the truth then differs from the library's
+    /// model in that parameter, as in the thesis's Tables 4.15–4.17.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
     /// Parameters held at their true values, comma-separated: hr, elv_max, edv, omega, cvp, svr (the thesis: cvp).
     #[arg(long, value_delimiter = ',', value_name = "LIST")]
     pub fix: Vec<String>,
@@ -65,7 +70,10 @@ pub fn run(args: SelftestArgs) -> Result<ExitCode> {
     }
     let library = load_library(&args.library)?;
     let net = library_network(&args.network, &library)?;
-    let base = Parameters::nominal(&net);
+    let mut base = Parameters::nominal(&net);
+    for assignment in &args.set {
+        base.set_from_str(assignment).with_context(|| format!("--set {assignment}"))?;
+    }
     let features = args.common.features()?;
     let mut fixed = [false; 6];
     for name in args.fix.iter().filter(|s| !s.trim().is_empty()) {

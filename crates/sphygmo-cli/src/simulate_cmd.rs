@@ -29,7 +29,8 @@ pub struct SimulateArgs {
     /// Set a parameter, NAME=VALUE in clinical units (repeatable); `--list-params` lists names, units and ranges.
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
-    /// List the settable parameters with their units, nominal values and allowed ranges, and exit.
+    /// List the settable parameters (the 27 of Table 4.1) with their units, values (the nominal ones, after any
+    /// --set and --preset) and allowed ranges, and exit.
     #[arg(long)]
     pub list_params: bool,
     /// Most beats to run before giving up on the steady state.
@@ -267,19 +268,24 @@ pub fn reduced_parameters_from(
     Ok((params, edv))
 }
 
-pub fn list_params(net: &Network) -> String {
-    let nominal = Parameters::nominal(net);
+/// The settable parameters, with their values in `values` (the nominal ones, after any `--set`).
+pub fn list_params(values: &Parameters) -> String {
+    let nominal = values;
     // The limits are printed exactly as `--set` checks them (shortest round-trip form): a printed bound is accepted.
-    let mut out = format!("{:<16} {:<8} {:>10} {:>20} {:>20}  meaning\n", "name", "unit", "nominal", "min", "max");
+    let mut out = format!(
+        "{:<17} {:<8} {:>10} {:>20} {:>20} {:>3}  meaning (# = Table 4.1's number)\n",
+        "name", "unit", "nominal", "min", "max", "#"
+    );
     for p in PARAMETERS {
         let _ = writeln!(
             out,
-            "{:<16} {:<8} {:>10.4} {:>20} {:>20}  {}",
+            "{:<17} {:<8} {:>10.4} {:>20} {:>20} {:>3}  {}",
             p.name,
-            p.unit,
+            if p.unit.is_empty() { "-" } else { p.unit },
             nominal.get(p.name).unwrap(),
             p.min.to_string(),
             p.max.to_string(),
+            p.number,
             p.meaning
         );
     }
@@ -288,14 +294,14 @@ pub fn list_params(net: &Network) -> String {
 
 pub fn run(args: SimulateArgs) -> Result<ExitCode> {
     let net = args.network.load()?;
+    let (params, edv) = reduced_parameters_from(&net, &args.set, args.reduced, args.physics.preset.preset())?;
     if args.list_params {
-        print!("{}", list_params(&net));
+        print!("{}", list_params(&params));
         return Ok(ExitCode::SUCCESS);
     }
     if args.plot && args.out.is_none() {
         bail!("--plot needs --out DIR to write the plots into");
     }
-    let (params, edv) = reduced_parameters_from(&net, &args.set, args.reduced, args.physics.preset.preset())?;
     let probes = site_probes(&net, &args.probes)?;
     unique_prefixes(probes.iter().map(|p| p.name.as_str()))?;
     let n_user = probes.len();
@@ -757,7 +763,7 @@ mod tests {
     #[test]
     fn every_printed_limit_is_accepted_by_set() {
         let net = sphygmo::network::standard_case();
-        let list = list_params(&net);
+        let list = list_params(&Parameters::nominal(&net));
         let mut checked = 0;
         for line in list.lines().skip(1) {
             let cols: Vec<&str> = line.split_whitespace().collect();

@@ -30,24 +30,48 @@ fn list_params_names_units_and_ranges() {
     let out = sphygmo(&["simulate", "--list-params"]);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
-    for name in [
+    // All 27 of Table 4.1, numbered in order.
+    let names = [
         "hr",
         "elv_max",
         "elv_min",
         "lv_v0",
         "sigma",
-        "omega",
-        "pth",
-        "pv",
         "rv_emax",
         "rv_emin",
+        "rv_v0",
+        "omega",
+        "pth",
         "c_sinus",
-        "svr_scale",
-        "stiffness_scale",
+        "creep_amplitude",
+        "pv",
+        "c_v",
+        "r_v",
+        "r_ro",
+        "c_pa",
+        "r_pa",
+        "c_pv",
+        "r_pv",
+        "viscosity",
         "length_scale",
-    ] {
-        assert!(text.lines().any(|l| l.split_whitespace().next() == Some(name)), "{name} missing:\n{text}");
+        "stiffness_scale",
+        "svr_scale",
+        "tau_wk",
+        "splanchnic_scale",
+        "kc",
+    ];
+    for (k, name) in names.iter().enumerate() {
+        let line = text.lines().find(|l| l.split_whitespace().next() == Some(name));
+        let line = line.unwrap_or_else(|| panic!("{name} missing:\n{text}"));
+        let number = line.split_whitespace().nth(5);
+        assert_eq!(number, Some((k + 1).to_string().as_str()), "{line}");
     }
+    assert_eq!(text.lines().count(), 28, "{text}");
+    // The listed values are the run's: after --set.
+    let out = sphygmo(&["simulate", "--set", "viscosity=3.5", "--list-params"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text.lines().find(|l| l.starts_with("viscosity ")).unwrap();
+    assert_eq!(line.split_whitespace().nth(2), Some("3.5000"), "{line}");
     assert!(text.contains("bpm") && text.contains("mmHg/ml"));
 }
 
@@ -414,4 +438,41 @@ fn compare_puts_two_runs_side_by_side() {
     // A folder that is not a run is refused, by name.
     let out = sphygmo(&["compare", a.to_str().unwrap(), plots.to_str().unwrap()]);
     assert!(!out.status.success() && stderr(&out).contains("summary.json"), "{}", stderr(&out));
+}
+
+#[test]
+fn screen_json_ranks_all_27_parameters_beside_table_4_2() {
+    // Loose steady state so that the 55 runs stay quick; the ranking's head does not depend on it.
+    let out = sphygmo(&["screen", "--json", "--threads", "2", "--beats", "4", "--tolerance", "0.05"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v["parameters"].as_array().unwrap();
+    assert_eq!(rows.len(), 27);
+    let mut ranks: Vec<u64> = rows.iter().map(|r| r["rank"].as_u64().unwrap()).collect();
+    ranks.sort();
+    assert_eq!(ranks, (1..=27).collect::<Vec<u64>>());
+    for r in rows {
+        for key in ["number", "name", "mean_rms_error", "rank", "thesis_rank"] {
+            assert!(!r[key].is_null(), "{key} missing in {r}");
+        }
+    }
+    let rank_of = |name: &str| rows.iter().find(|r| r["name"] == name).unwrap()["rank"].as_u64().unwrap();
+    // The venous pressure (the stressed volume) leads, as in Table 4.2; zero-pressure volumes change nothing in a
+    // closed loop whose stressed volume is set.
+    assert!(rank_of("pv") <= 2, "{}", v);
+    let lv_v0 = rows.iter().find(|r| r["name"] == "lv_v0").unwrap();
+    assert!(lv_v0["mean_rms_error"].as_f64().unwrap() < 1e-3, "{lv_v0}");
+    let rho = v["spearman_rho"].as_f64().unwrap();
+    assert!(rho > 0.3 && rho <= 1.0, "ρ {rho}");
+    assert_eq!(v["runs"].as_u64(), Some(55));
+}
+
+#[test]
+fn screen_refuses_bad_steps_and_sets() {
+    let out = sphygmo(&["screen", "--step", "0"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--step must lie in (0, 1]"));
+    let out = sphygmo(&["screen", "--set", "kc=2"]);
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && e.contains("kc = 2 is outside its allowed range [0.4, 1]"), "{e}");
 }

@@ -136,7 +136,10 @@ pub struct ScreenedWaveforms {
 impl ScreenedWaveforms {
     /// Each beat on the dimensionless time axis of [`SCREENING_SAMPLES`] points.
     fn dimensionless(&self) -> Vec<Vec<f64>> {
-        self.beats.iter().map(|b| dimensionless_beat(b, self.sample_interval_s, self.period_s, SCREENING_SAMPLES)).collect()
+        self.beats
+            .iter()
+            .map(|b| dimensionless_beat(b, self.sample_interval_s, self.period_s, SCREENING_SAMPLES))
+            .collect()
     }
 }
 
@@ -179,7 +182,11 @@ pub fn dimensionless_beat(beat: &[f64], sample_interval_s: f64, period_s: f64, n
                 // Between the last sample and the next beat's first (at t = period).
                 let t_last = k as f64 * sample_interval_s;
                 let w = ((t - t_last) / (period_s - t_last)).clamp(0.0, 1.0);
-                if period_s > t_last { (1.0 - w) * beat[k] + w * beat[0] } else { beat[k] }
+                if period_s > t_last {
+                    (1.0 - w) * beat[k] + w * beat[0]
+                } else {
+                    beat[k]
+                }
             }
         })
         .collect()
@@ -330,7 +337,8 @@ where
                 .zip(&w.dimensionless())
                 .zip(sites)
                 .map(|((m, c), s)| {
-                    waveform_error(m, c).ok_or_else(|| format!("the {} {:?} waveform is empty or not finite", s.site, s.quantity))
+                    waveform_error(m, c)
+                        .ok_or_else(|| format!("the {} {:?} waveform is empty or not finite", s.site, s.quantity))
                 })
                 .collect()
         }),
@@ -346,12 +354,20 @@ where
             let ran: Vec<&Vec<WaveformError>> = [&low, &high].iter().filter_map(|r| r.errors.as_ref().ok()).collect();
             let mean = |f: fn(&WaveformError) -> f64| {
                 let all: Vec<f64> = ran.iter().flat_map(|e| e.iter().map(f)).collect();
-                if all.is_empty() { f64::NAN } else { all.iter().sum::<f64>() / all.len() as f64 }
+                if all.is_empty() {
+                    f64::NAN
+                } else {
+                    all.iter().sum::<f64>() / all.len() as f64
+                }
             };
             let site_errors = (0..sites.len())
                 .map(|i| {
                     let v: Vec<f64> = ran.iter().map(|e| e[i].eq_4_2_2_percent).collect();
-                    if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 }
+                    if v.is_empty() {
+                        f64::NAN
+                    } else {
+                        v.iter().sum::<f64>() / v.len() as f64
+                    }
                 })
                 .collect();
             ParameterScreen {
@@ -479,9 +495,15 @@ mod tests {
             let sv = p.get("svr_scale").unwrap();
             let pv = p.get("pv").unwrap();
             let beat = |gain: f64| -> Vec<f64> {
-                (0..100).map(|k| 80.0 + 4.0 * pv + gain * 40.0 * sv * (6.0 * k as f64 / 100.0).sin().max(0.0) * hr.sqrt()).collect()
+                (0..100)
+                    .map(|k| 80.0 + 4.0 * pv + gain * 40.0 * sv * (6.0 * k as f64 / 100.0).sin().max(0.0) * hr.sqrt())
+                    .collect()
             };
-            Ok(ScreenedWaveforms { period_s: 60.0 / p.get("hr").unwrap(), sample_interval_s: 0.6 / p.get("hr").unwrap(), beats: vec![beat(1.0), beat(0.5)] })
+            Ok(ScreenedWaveforms {
+                period_s: 60.0 / p.get("hr").unwrap(),
+                sample_interval_s: 0.6 / p.get("hr").unwrap(),
+                beats: vec![beat(1.0), beat(0.5)],
+            })
         };
         let options = ScreeningOptions { threads: 2, ..ScreeningOptions::default() };
         let counted = std::sync::atomic::AtomicUsize::new(0);

@@ -24,10 +24,11 @@
 //!   continuing their parent's axis stay lossless and kc = 1 removes the contraction losses.
 
 use crate::network::{Network, NetworkDescription};
-use crate::units::{DYN_CM2_PER_MMHG as DYN, mmhg_to_dyn_cm2};
+use crate::units::{mmhg_to_dyn_cm2, DYN_CM2_PER_MMHG as DYN};
 use std::fmt;
 
-/// One settable parameter: its Table 4.1 number, name, unit, meaning and allowed range.
+/// One settable parameter: its Table 4.1 number, name, unit (empty for a dimensionless one), meaning and allowed
+/// range.
 #[derive(Debug, Clone, Copy)]
 pub struct ParameterInfo {
     /// The parameter's number in Table 4.1 (1–27).
@@ -39,7 +40,14 @@ pub struct ParameterInfo {
     pub max: f64,
 }
 
-const fn info(number: u8, name: &'static str, unit: &'static str, meaning: &'static str, min: f64, max: f64) -> ParameterInfo {
+const fn info(
+    number: u8,
+    name: &'static str,
+    unit: &'static str,
+    meaning: &'static str,
+    min: f64,
+    max: f64,
+) -> ParameterInfo {
     ParameterInfo { number, name, unit, meaning, min, max }
 }
 
@@ -57,7 +65,7 @@ pub const PARAMETERS: &[ParameterInfo] = &[
     info(9, "omega", "%", "systolic fraction of the cycle Ω (ejection period)", 20.0, 80.0),
     info(10, "pth", "mmHg", "transthoracic pressure", -20.0, 0.0),
     info(11, "c_sinus", "ml/mmHg", "sinus of Valsalva compliance", 1e-5 * DYN, 3e-4 * DYN),
-    info(12, "creep_amplitude", "1", "viscoelastic wall creep amplitude a of (2.2.28)", 0.0, 1.0),
+    info(12, "creep_amplitude", "", "viscoelastic wall creep amplitude a of (2.2.28)", 0.0, 1.0),
     info(13, "pv", "mmHg", "venous pressure (the loop's initial one: it sets the stressed blood volume)", 0.0, 50.0),
     info(14, "c_v", "ml/mmHg", "venous compliance", 0.01 * DYN, 0.1 * DYN),
     info(15, "r_v", "PRU", "venous resistance (right-heart inflow)", 1.0 / DYN, 100.0 / DYN),
@@ -72,7 +80,7 @@ pub const PARAMETERS: &[ParameterInfo] = &[
     info(24, "svr_scale", "×", "peripheral resistance (terminal Rs and leakage)", 0.25, 4.0),
     info(25, "tau_wk", "s", "terminal windkessel time constant Rs·Cs", 0.15, 0.5),
     info(26, "splanchnic_scale", "×", "autonomic axis: the splanchnic beds' share of cardiac output", 0.0, 2.0),
-    info(27, "kc", "1", "bifurcation contraction coefficient (mean of the non-unity Kc)", 0.4, 1.0),
+    info(27, "kc", "", "bifurcation contraction coefficient (mean of the non-unity Kc)", 0.4, 1.0),
 ];
 
 /// The parameter named `name`, if any.
@@ -126,12 +134,21 @@ pub struct Parameters {
 pub enum ParameterError {
     #[error("unknown parameter `{name}`; known: {}", known_names())]
     Unknown { name: String },
-    #[error("{name} = {value} {unit} is outside its allowed range [{min}, {max}] {unit}")]
+    #[error("{name} = {value}{} is outside its allowed range [{min}, {max}]{}", unit_suffix(.unit), unit_suffix(.unit))]
     OutOfRange { name: &'static str, value: f64, unit: &'static str, min: f64, max: f64 },
     #[error("`{0}` is not NAME=VALUE")]
     Malformed(String),
-    #[error("`{assignment}`: `{value}` is not a number (the {name} is in {unit}, allowed range [{min}, {max}] {unit})")]
+    #[error("`{assignment}`: `{value}` is not a number ({name}: allowed range [{min}, {max}]{})", unit_suffix(.unit))]
     NotANumber { assignment: String, value: String, name: &'static str, unit: &'static str, min: f64, max: f64 },
+}
+
+/// " unit", or nothing for a dimensionless parameter.
+fn unit_suffix(unit: &str) -> String {
+    if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    }
 }
 
 fn known_names() -> String {
@@ -285,7 +302,11 @@ impl Parameters {
 
     /// The factor on every terminal's Cs from `tau_wk`.
     pub(crate) fn terminal_compliance_factor(&self) -> f64 {
-        if self.tau_wk_nominal_s > 0.0 { self.tau_wk_s / self.tau_wk_nominal_s } else { 1.0 }
+        if self.tau_wk_nominal_s > 0.0 {
+            self.tau_wk_s / self.tau_wk_nominal_s
+        } else {
+            1.0
+        }
     }
 
     /// A daughter's contraction coefficient under `kc`: its 1 − Kc scaled by (1 − kc)/(1 − the network's mean).
