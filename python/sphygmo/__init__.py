@@ -58,10 +58,11 @@ __all__ = [
 
 
 def parameters() -> List[Dict[str, Any]]:
-    """The settable parameters: name, unit, min, max and meaning (Table 4.1's ranges, clinical units)."""
+    """The settable parameters, the 27 of the thesis's Table 4.1: number, name, unit ("" if dimensionless), min, max
+    and meaning (Table 4.1's ranges in clinical units)."""
     return [
-        {"name": n, "unit": u, "min": lo, "max": hi, "meaning": m}
-        for (n, u, lo, hi, m) in _native.parameter_limits()
+        {"number": k, "name": n, "unit": u, "min": lo, "max": hi, "meaning": m}
+        for (k, n, u, lo, hi, m) in _native.parameter_limits()
     ]
 
 
@@ -150,11 +151,12 @@ class Network:
     ) -> "Result":
         """Run the model to its periodic steady state and record one steady beat, as ``sphygmo simulate``.
 
-        Parameters (keywords, clinical units; :func:`sphygmo.parameters` lists them with their ranges):
-        ``hr`` (bpm), ``elv_max``/``elv_min`` (mmHg/ml), ``lv_v0`` (ml), ``sigma`` (s/ml), ``omega`` (fraction of the
-        cycle), ``pth``/``pv`` (mmHg), ``rv_emax``/``rv_emin`` (mmHg/ml), ``c_sinus`` (ml/mmHg), ``svr_scale``,
-        ``stiffness_scale``, ``length_scale`` (×), and ``svr`` (PRU, absolute: the network's peripheral resistance
-        scaled to it). With ``reduced=True`` (Section 4.3's reduced model: no venous-pulmonary loop, the ventricle
+        Parameters (keywords, clinical units; :func:`sphygmo.parameters` lists all 27 of the thesis's Table 4.1 with
+        their units and ranges): ``hr`` (bpm), ``elv_max``/``elv_min``/``rv_emax``/``rv_emin`` (mmHg/ml),
+        ``lv_v0``/``rv_v0`` (ml), ``sigma`` (s/ml), ``omega`` (% of the cycle), ``pth``/``pv`` (mmHg), ``c_sinus``/
+        ``c_v``/``c_pa``/``c_pv`` (ml/mmHg), ``r_v``/``r_ro``/``r_pa``/``r_pv`` (PRU), ``creep_amplitude``,
+        ``viscosity`` (cP), ``length_scale``/``stiffness_scale``/``svr_scale``/``splanchnic_scale`` (×), ``tau_wk``
+        (s), ``kc``, and ``svr`` (PRU, absolute: the network's peripheral resistance scaled to it). With ``reduced=True`` (Section 4.3's reduced model: no venous-pulmonary loop, the ventricle
         filled to EDV each beat) also ``edv`` (ml, default 130) and ``cvp`` (mmHg).
 
         Options: ``friction`` ``"poiseuille"`` or ``"zielke"`` and ``wall`` ``"elastic"`` or ``"viscoelastic"``

@@ -236,12 +236,12 @@ fn pwv(
     Ok(bind::pwv(&slice(&proximal), &slice(&distal), dt, distance_cm)?)
 }
 
-/// The settable parameters of the standard case's kind: (name, unit, min, max, meaning).
+/// The settable parameters, the 27 of Table 4.1: (number, name, unit, min, max, meaning).
 #[pyfunction]
-fn parameter_limits() -> Vec<(String, String, f64, f64, String)> {
+fn parameter_limits() -> Vec<(u8, String, String, f64, f64, String)> {
     sphygmo::solver::PARAMETERS
         .iter()
-        .map(|p| (p.name.to_string(), p.unit.to_string(), p.min, p.max, p.meaning.to_string()))
+        .map(|p| (p.number, p.name.to_string(), p.unit.to_string(), p.min, p.max, p.meaning.to_string()))
         .collect()
 }
 

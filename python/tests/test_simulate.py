@@ -62,6 +62,23 @@ def test_parameters_and_options_change_the_run_as_asked():
     assert "segment11_at0.25_pressure_mmhg" in r.to_pandas().columns
 
 
+def test_all_27_parameters_of_table_4_1_are_settable():
+    table = sphygmo.parameters()
+    assert [p["number"] for p in table] == list(range(1, 28))
+    by = {p["name"]: p for p in table}
+    assert by["omega"]["unit"] == "%" and by["viscosity"]["unit"] == "cP" and by["kc"]["unit"] == ""
+    net = sphygmo.Network.standard()
+    base = net.simulate(tolerance=0.02).summary
+    r = net.simulate(tolerance=0.02, r_pa=0.2, c_v=60.0, viscosity=6.0, kc=1.0, tau_wk=0.5, splanchnic_scale=0.5)
+    s = r.summary
+    assert len(s["parameters"]) == 27
+    assert s["parameters"]["r_pa"] == 0.2 and s["parameters"]["kc"] == 1.0
+    # Closing part of the splanchnic beds raises the peripheral resistance, so the mean pressure.
+    assert s["sites"]["aortic root"]["mean_mmhg"] > base["sites"]["aortic root"]["mean_mmhg"]
+    with pytest.raises(sphygmo.ParameterError, match="kc = 2 is outside its allowed range"):
+        net.simulate(kc=2.0)
+
+
 def test_networks_from_toml_and_openbf_are_the_clis(sphygmo_bin, tmp_path):
     from conftest import REPO, run_cli
 
