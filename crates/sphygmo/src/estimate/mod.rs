@@ -9,6 +9,8 @@
 //! - [`shepard`]: Renka's modified quadratic Shepard interpolation in n dimensions, the surrogates of Section 4.5.2.
 //! - [`inversion`]: one surrogate per pulse feature, and the bounded minimization of the relative feature misfit
 //!   (5.1) with any parameters fixed (Section 4.5.3); the non-dimensionalization (4.3.1)–(4.3.5).
+//! - [`sensitivity`]: global sensitivity (issue #15): the Saltelli design over the unit hypercube from an
+//!   Owen-scrambled Sobol' sequence, first-order and total Sobol indices with bootstrap confidence intervals.
 //! - [`selftest`]: the self-test of Section 4.5.4 on the thesis's Table 4.7 or on random physiological points.
 //! - `test_model` (with the `test-utils` feature, and in the crate's tests): quadratic features and a library of
 //!   them, whose inversion is known exactly.
@@ -17,11 +19,16 @@ pub mod inversion;
 pub mod library;
 pub mod pulse;
 pub mod selftest;
+pub mod sensitivity;
 pub mod shepard;
 pub mod space;
 #[cfg(any(test, feature = "test-utils"))]
 pub mod test_model;
 
+pub use sensitivity::{
+    scale, sobol_indices, sobol_indices_multi, Interval, PointRole, SaltelliDesign, SensitivityError, SobolIndices,
+    SobolOptions,
+};
 pub use space::{
     evaluate, model_parameters, screen, Axis, EstimationPoint, Grid, Outcome, ParameterSpace, ScreenedPoint, Screening,
     ScreeningCriteria, SpaceError,
