@@ -10,8 +10,8 @@
 //!   row j, A_j, B_j, AB_1j … AB_kj, so N(k + 2) points; [`SaltelliDesign::index`] and [`SaltelliDesign::role`]
 //!   translate between a point's position and its (row, matrix).
 //! - **Estimators** ([`sobol_indices`], [`sobol_indices_multi`]), with V the variance of the pooled f(A) and f(B):
-//!   first order after Saltelli et al. 2010 (their Table 2, (b)), S_i = mean(f_B (f_ABi − f_A)) / V; total after
-//!   Jansen 1999, ST_i = mean((f_A − f_ABi)²) / (2V). The outputs are first centred on their pooled mean, which
+//!   first order after Saltelli et al. 2010, S_i = mean(f_B (f_ABi − f_A)) / V; total after Jansen 1999,
+//!   ST_i = mean((f_A − f_ABi)²) / (2V). The outputs are first centred on their pooled mean, which
 //!   leaves both estimators' expectations unchanged and makes the first-order one independent of the output's
 //!   offset (a pressure of 90 ± 5 mmHg would otherwise carry a noise term in 90/5).
 //! - **Confidence intervals**: the N base rows resampled with replacement (seeded), every index recomputed on each
@@ -238,8 +238,11 @@ impl SobolOptions {
 /// An index's estimate from all rows used and its bootstrap percentile interval [lo, hi].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Interval {
+    /// The index from all rows used.
     pub estimate: f64,
+    /// The interval's lower bound (NaN if no resample gave an index).
     pub lo: f64,
+    /// The interval's upper bound (NaN if no resample gave an index).
     pub hi: f64,
 }
 
