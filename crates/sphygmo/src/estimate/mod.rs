@@ -10,6 +10,8 @@
 //! - [`inversion`]: one surrogate per pulse feature, and the bounded minimization of the relative feature misfit
 //!   (5.1) with any parameters fixed (Section 4.5.3); the non-dimensionalization (4.3.1)–(4.3.5).
 //! - [`screening`]: the one-at-a-time screening of Table 4.1's 27 parameters (Section 4.2.2, Table 4.2).
+//! - [`sensitivity`]: global sensitivity (issue #15): the Saltelli design over the unit hypercube from an
+//!   Owen-scrambled Sobol' sequence, first-order and total Sobol indices with bootstrap confidence intervals.
 //! - [`selftest`]: the self-test of Section 4.5.4 on the thesis's Table 4.7 or on random physiological points.
 //! - `test_model` (with the `test-utils` feature, and in the crate's tests): quadratic features and a library of
 //!   them, whose inversion is known exactly.
@@ -19,11 +21,16 @@ pub mod library;
 pub mod pulse;
 pub mod screening;
 pub mod selftest;
+pub mod sensitivity;
 pub mod shepard;
 pub mod space;
 #[cfg(any(test, feature = "test-utils"))]
 pub mod test_model;
 
+pub use sensitivity::{
+    scale, sobol_indices, sobol_indices_multi, Interval, PointRole, SaltelliDesign, SensitivityError, SobolIndices,
+    SobolOptions,
+};
 pub use space::{
     evaluate, model_parameters, screen, Axis, EstimationPoint, Grid, Outcome, ParameterSpace, ScreenedPoint, Screening,
     ScreeningCriteria, SpaceError,

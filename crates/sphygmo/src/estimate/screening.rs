@@ -17,6 +17,7 @@
 //! is reported). The runs are independent: the model is a closure (the problem), so that this module runs whatever
 //! circulation the caller builds, in parallel, and tests can hand it an analytic model.
 
+use super::sensitivity::{scale, sobol_indices_multi, SaltelliDesign, SobolIndices, SobolOptions};
 use crate::solver::{ParameterInfo, Parameters, Recording, PARAMETERS};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -122,6 +123,8 @@ pub enum ScreeningError {
     Threads(usize),
     #[error("could not start the worker threads: {0}")]
     Pool(String),
+    #[error("the sensitivity design or estimate cannot be made: {0}")]
+    Design(String),
 }
 
 /// The waveforms of one run: one periodic beat per site quantity (in the order of the sites), sampled every
@@ -439,6 +442,131 @@ fn pearson(a: &[f64], b: &[f64]) -> f64 {
     sab / (saa * sbb).sqrt()
 }
 
+/// Settings of the global sensitivity analysis.
+#[derive(Debug, Clone)]
+pub struct GlobalOptions {
+    /// Base rows N of the Saltelli design: N(k + 2) model runs for k parameters.
+    pub base_rows: usize,
+    /// The design's scrambling seed.
+    pub seed: u32,
+    /// The parameters varied, each uniformly over its whole Table 4.1 range (default: all 27).
+    pub parameters: Vec<&'static ParameterInfo>,
+    pub threads: usize,
+    pub sobol: SobolOptions,
+}
+
+impl Default for GlobalOptions {
+    fn default() -> Self {
+        GlobalOptions {
+            base_rows: 32,
+            seed: 1,
+            parameters: PARAMETERS.iter().collect(),
+            threads: 1,
+            sobol: SobolOptions::default(),
+        }
+    }
+}
+
+/// One output's indices, per parameter in the order of [`GlobalSensitivity::parameters`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OutputSensitivity {
+    pub output: String,
+    /// The indices, or why they could not be computed (a constant output, too many failed runs).
+    pub indices: Result<SobolIndices, String>,
+}
+
+/// The global sensitivity of every output to every parameter.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GlobalSensitivity {
+    /// The parameters' names, in the design's order.
+    pub parameters: Vec<&'static str>,
+    pub base_rows: usize,
+    pub outputs: Vec<OutputSensitivity>,
+    /// Model runs made, and how many failed (every output of a failed run is NaN).
+    pub runs: usize,
+    pub failed_runs: usize,
+    /// Up to five reasons the failed runs gave.
+    pub failures: Vec<String>,
+}
+
+/// First-order and total Sobol indices of `run`'s outputs (named `outputs`, one value each per run, NaN where a run
+/// has no value) over the parameters' whole ranges: a Saltelli design mapped linearly onto the ranges, every point
+/// run from `nominal` with the point's values set, in parallel. `progress` is called once per finished run.
+pub fn global_sensitivity<F>(
+    nominal: &Parameters,
+    outputs: &[String],
+    options: &GlobalOptions,
+    run: F,
+    progress: &(dyn Fn() + Sync),
+) -> Result<GlobalSensitivity, ScreeningError>
+where
+    F: Fn(&Parameters) -> Result<Vec<f64>, String> + Sync,
+{
+    if options.threads == 0 {
+        return Err(ScreeningError::Threads(0));
+    }
+    let k = options.parameters.len();
+    let design =
+        SaltelliDesign::new(k, options.base_rows, options.seed).map_err(|e| ScreeningError::Design(e.to_string()))?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.threads)
+        .build()
+        .map_err(|e| ScreeningError::Pool(e.to_string()))?;
+    let points: Vec<&[f64]> = design.points().collect();
+    let results: Vec<Result<Vec<f64>, String>> = pool.install(|| {
+        points
+            .par_iter()
+            .map(|u| {
+                let mut p = nominal.clone();
+                let set = options.parameters.iter().zip(u.iter()).try_for_each(|(info, &x)| {
+                    p.set(info.name, scale(x, info.min, info.max).clamp(info.min, info.max))
+                });
+                let out = match set {
+                    Ok(()) => run(&p).and_then(|v| {
+                        if v.len() == outputs.len() {
+                            Ok(v)
+                        } else {
+                            Err(format!("the run gave {} outputs for {} names", v.len(), outputs.len()))
+                        }
+                    }),
+                    Err(e) => Err(e.to_string()),
+                };
+                progress();
+                out
+            })
+            .collect()
+    });
+    let mut failures = Vec::new();
+    let mut failed_runs = 0;
+    let values: Vec<Vec<f64>> = results
+        .into_iter()
+        .map(|r| match r {
+            Ok(v) => v,
+            Err(e) => {
+                failed_runs += 1;
+                if failures.len() < 5 && !failures.contains(&e) {
+                    failures.push(e);
+                }
+                vec![f64::NAN; outputs.len()]
+            }
+        })
+        .collect();
+    let per_output =
+        sobol_indices_multi(&design, &values, &options.sobol).map_err(|e| ScreeningError::Design(e.to_string()))?;
+    Ok(GlobalSensitivity {
+        parameters: options.parameters.iter().map(|p| p.name).collect(),
+        base_rows: options.base_rows,
+        outputs: outputs
+            .iter()
+            .zip(per_output)
+            .map(|(name, r)| OutputSensitivity { output: name.clone(), indices: r.map_err(|e| e.to_string()) })
+            .collect(),
+        runs: design.len(),
+        failed_runs,
+        failures,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -526,5 +654,42 @@ mod tests {
         assert_eq!(pv.low.value, 0.0);
         let ranks: Vec<usize> = s.ranked().iter().map(|p| p.rank).collect();
         assert_eq!(ranks, (1..=27).collect::<Vec<_>>());
+    }
+
+    /// The global analysis over a linear "model" of two parameters, in units of their ranges: S = ST = 1/5 and 4/5,
+    /// every other parameter 0; one output constant (an error of its own); runs failing in a corner are dropped.
+    #[test]
+    fn global_sensitivity_of_a_linear_model_and_its_failures() {
+        let net = crate::network::standard_case();
+        let nominal = Parameters::nominal(&net);
+        let unit = |p: &Parameters, name: &str| {
+            let i = crate::solver::parameter_info(name).unwrap();
+            (p.get(name).unwrap() - i.min) / (i.max - i.min)
+        };
+        let outputs = vec!["linear".to_string(), "constant".to_string()];
+        let options = GlobalOptions { base_rows: 512, threads: 2, ..GlobalOptions::default() };
+        let g = global_sensitivity(
+            &nominal,
+            &outputs,
+            &options,
+            |p| {
+                if unit(p, "kc") > 0.995 {
+                    return Err("diverged".into());
+                }
+                Ok(vec![unit(p, "hr") + 2.0 * unit(p, "svr_scale"), 7.0])
+            },
+            &|| {},
+        )
+        .unwrap();
+        assert_eq!(g.runs, 512 * 29);
+        assert!(g.failed_runs > 0 && g.failures == vec!["diverged".to_string()]);
+        let s = g.outputs[0].indices.as_ref().unwrap();
+        assert!(s.rows_dropped > 0 && s.rows_used + s.rows_dropped == 512);
+        let k = |name: &str| g.parameters.iter().position(|n| *n == name).unwrap();
+        for (name, want) in [("hr", 0.2), ("svr_scale", 0.8), ("pv", 0.0), ("kc", 0.0)] {
+            let (first, total) = (s.first_order[k(name)].estimate, s.total[k(name)].estimate);
+            assert!((first - want).abs() < 0.03 && (total - want).abs() < 0.03, "{name}: S {first} ST {total}");
+        }
+        assert!(g.outputs[1].indices.is_err());
     }
 }

@@ -51,7 +51,7 @@ pub use driver::{BeatObserver, RunResult, Solver, SolverError};
 pub use inlet::{Inlet, Interpolation, PeriodicWaveform, WaveformError};
 pub use memory::MemoryKind;
 pub use model::{CreepReference, Friction, Model, SolverOptions, Wall};
-pub use parameters::{ParameterError, ParameterInfo, Parameters, PARAMETERS};
+pub use parameters::{parameter_info, ParameterError, ParameterInfo, Parameters, PARAMETERS};
 pub use recorder::{Probe, Recording, Trace};
 pub use state::WarmStart;
 
