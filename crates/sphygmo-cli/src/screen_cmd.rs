@@ -8,10 +8,15 @@ use crate::simulate_cmd::{flag_error, reduced_parameters_from, PhysicsArgs};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
+use sphygmo::analysis::features::{periodic_features, FeatureOptions};
+use sphygmo::estimate::inversion::THESIS_FEATURES;
 use sphygmo::estimate::screening::{
-    screen_parameters, screened_waveforms, spearman, thesis_screening, ParameterScreening, ScreenedWaveforms,
-    ScreeningOptions, THESIS_SCREENING_SITES, THESIS_TABLE_4_2,
+    global_sensitivity, screen_parameters, screened_waveforms, spearman, thesis_screening, GlobalOptions,
+    GlobalSensitivity, ParameterScreening, ScreenedWaveforms, ScreeningOptions, THESIS_SCREENING_SITES,
+    THESIS_TABLE_4_2,
 };
+use sphygmo::estimate::{SobolIndices, SobolOptions};
+use sphygmo::lumped::{LumpedModel, LumpedOptions};
 use sphygmo::network::Network;
 use sphygmo::solver::{Parameters, SolverOptions};
 use sphygmo::Simulation;
@@ -48,9 +53,35 @@ pub struct ScreenArgs {
     #[arg(long)]
     pub json: bool,
     /// Write screening.csv (one row per parameter, every site's error) and screening.png/.svg (bar charts of this
-    /// screening beside Table 4.2) here.
+    /// screening beside Table 4.2) here; with --global, sobol.csv (every output's S and ST with their intervals)
+    /// and sobol_total.png/.svg.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Global sensitivity instead of the one-at-a-time screening: first-order and total Sobol indices (Saltelli
+    /// design from a scrambled Sobol' sequence; Saltelli 2010 and Jansen 1999 estimators; bootstrap intervals) of
+    /// the estimation's pulse features at the radial and carotid sites, every parameter uniform over its whole
+    /// Table 4.1 range: --rows × 29 model runs.
+    #[arg(long)]
+    pub global: bool,
+    /// --global: base rows N of the Saltelli design (a power of two is best); runs = N × (27 + 2).
+    #[arg(long, default_value_t = 32, value_name = "N")]
+    pub rows: usize,
+    /// --global: the design's scrambling seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u32,
+    /// --global: the model the features come from: `distributed` (the closed-loop 1-D model: radial and carotid
+    /// pulses) or `lumped` (the 0-D closed circulation: the aortic root pulse only, thousands of times cheaper).
+    #[arg(long, value_enum, default_value_t = GlobalModel::Distributed)]
+    pub model: GlobalModel,
+    /// --global: bootstrap resamples of the base rows for the 95 % intervals.
+    #[arg(long, default_value_t = 1000, value_name = "B")]
+    pub bootstrap: usize,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum GlobalModel {
+    Distributed,
+    Lumped,
 }
 
 /// One model run of the screening: the closed circulation to its periodic state, its eight waveforms.
@@ -80,6 +111,9 @@ fn screened_run(
 }
 
 pub fn run(args: ScreenArgs) -> Result<ExitCode> {
+    if args.global {
+        return run_global(args);
+    }
     if !(args.step > 0.0 && args.step <= 1.0) {
         bail!("--step must lie in (0, 1] (a fraction of each parameter's range), got {}", args.step);
     }
@@ -288,6 +322,296 @@ fn csv(s: &ParameterScreening) -> String {
             let _ = write!(out, ",{e}");
         }
         let _ = writeln!(out, ",\"{}\"", failure(p).unwrap_or_default().replace('"', "'"));
+    }
+    out
+}
+
+/// The features the global analysis reads at each site (the estimation's six, Section 4.5.4) and the sites.
+const GLOBAL_SITES: [&str; 2] = ["radial", "carotid"];
+/// A feature must reach this total index at some radial feature for the radial pulse to be said to carry it.
+const IDENTIFIABLE_TOTAL_INDEX: f64 = 0.05;
+
+fn feature_values(pressure_mmhg: &[f64], dt: f64) -> Vec<f64> {
+    match periodic_features(pressure_mmhg, dt, &FeatureOptions::default()) {
+        Ok(f) => THESIS_FEATURES.iter().map(|x| x.value(&f).unwrap_or(f64::NAN)).collect(),
+        Err(_) => vec![f64::NAN; THESIS_FEATURES.len()],
+    }
+}
+
+/// The distributed closed loop at one point: the six features at each of [`GLOBAL_SITES`]. A run that has not
+/// settled within --beats still gives its last beat (the analysis would lose a whole row of 29 runs to it).
+fn global_distributed_run(
+    net: &Network,
+    physics: &SolverOptions,
+    args: &ScreenArgs,
+    p: &Parameters,
+) -> Result<Vec<f64>, String> {
+    let sim = Simulation::builder(net)
+        .parameters(p.clone())
+        .friction(physics.friction)
+        .wall(physics.wall)
+        .creep_reference(physics.creep_reference)
+        .memory(physics.memory)
+        .cfl(args.cfl)
+        .beats(args.beats)
+        .tolerance(args.tolerance)
+        .build()
+        .map_err(|e| flag_error(&e))?;
+    let dt = sim.model().options.sample_interval_s;
+    let r = sim.run().map_err(|e| e.to_string())?;
+    let mut out = Vec::new();
+    for site in GLOBAL_SITES {
+        let t = r.run.recording.trace(site).ok_or_else(|| format!("the network has no site `{site}`"))?;
+        out.extend(feature_values(&t.pressure_mmhg, dt));
+    }
+    Ok(out)
+}
+
+/// The 0-D closed circulation at one point: the six features of its aortic root pulse, resampled every 1 ms.
+fn global_lumped_run(net: &Network, p: &Parameters) -> Result<Vec<f64>, String> {
+    let mut m = LumpedModel::new(net, p).map_err(|e| e.to_string())?;
+    let options = LumpedOptions { steady_tolerance: 1e-3, max_beats: 200, ..LumpedOptions::default() };
+    let r = m.run_to_steady_state(&options).map_err(|e| e.to_string())?;
+    let (t, y) = (&r.beat.time_s, &r.beat.root_pressure_mmhg);
+    let period = 60.0 / p.hr_bpm();
+    let dt = 1e-3;
+    let n = (period / dt).floor() as usize;
+    let mut k = 0;
+    let uniform: Vec<f64> = (0..n)
+        .map(|j| {
+            let tj = j as f64 * dt;
+            while k + 2 < t.len() && t[k + 1] < tj {
+                k += 1;
+            }
+            let w = ((tj - t[k]) / (t[k + 1] - t[k]).max(1e-12)).clamp(0.0, 1.0);
+            (1.0 - w) * y[k] + w * y[k + 1]
+        })
+        .collect();
+    if t.len() < 2 {
+        return Err("the lumped beat is empty".into());
+    }
+    Ok(feature_values(&uniform, dt))
+}
+
+fn run_global(args: ScreenArgs) -> Result<ExitCode> {
+    if !(1..=65536).contains(&args.rows) {
+        bail!("--rows must lie in 1..=65536, got {}", args.rows);
+    }
+    if !(1..=256).contains(&args.threads) {
+        bail!("--threads must lie in 1..=256, got {}", args.threads);
+    }
+    if args.bootstrap == 0 {
+        bail!("--bootstrap must be at least 1");
+    }
+    let net = args.network.load()?;
+    let (nominal, _) = reduced_parameters_from(&net, &args.set, false, args.physics.preset.preset())?;
+    let mut physics = SolverOptions::default();
+    args.physics.apply(&mut physics, &net)?;
+    let out = args.out.as_deref().map(OutputSet::prepare).transpose()?;
+    let sites: Vec<&str> = match args.model {
+        GlobalModel::Distributed => GLOBAL_SITES.to_vec(),
+        GlobalModel::Lumped => vec!["aortic root (0-D)"],
+    };
+    let names: Vec<String> =
+        sites.iter().flat_map(|s| THESIS_FEATURES.iter().map(move |f| format!("{s} {}", f.name()))).collect();
+    let options = GlobalOptions {
+        base_rows: args.rows,
+        seed: args.seed,
+        threads: args.threads,
+        sobol: SobolOptions { bootstrap_resamples: args.bootstrap, ..SobolOptions::default() },
+        ..GlobalOptions::default()
+    };
+    let runs = args.rows * (options.parameters.len() + 2);
+    let bar = ProgressBar::new(runs as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {pos}/{len} runs [{elapsed} / eta {eta}]").expect("valid template"),
+    );
+    let started = Instant::now();
+    let g = match args.model {
+        GlobalModel::Distributed => global_sensitivity(
+            &nominal,
+            &names,
+            &options,
+            |p| global_distributed_run(&net, &physics, &args, p),
+            &|| bar.inc(1),
+        ),
+        GlobalModel::Lumped => {
+            global_sensitivity(&nominal, &names, &options, |p| global_lumped_run(&net, p), &|| bar.inc(1))
+        }
+    };
+    bar.finish_and_clear();
+    let g = g.context("the global sensitivity cannot be computed")?;
+    let wall_s = started.elapsed().as_secs_f64();
+    let (carried, not_carried) = identifiability(&g, sites[0]);
+    if args.json {
+        let v = serde_json::json!({
+            "method": "Sobol indices: Saltelli design (Owen-scrambled Sobol' sequence), first order Saltelli 2010, \
+                       total Jansen 1999, 95 % bootstrap percentile intervals over the base rows",
+            "model": format!("{:?}", args.model).to_lowercase(),
+            "base_rows": g.base_rows,
+            "runs": g.runs,
+            "failed_runs": g.failed_runs,
+            "failures": g.failures,
+            "wall_s": wall_s,
+            "threads": args.threads,
+            "parameters": g.parameters,
+            "outputs": g.outputs.iter().map(|o| serde_json::json!({
+                "output": o.output,
+                "indices": match &o.indices {
+                    Ok(s) => serde_json::to_value(s).expect("serializable"),
+                    Err(e) => serde_json::json!({ "error": e }),
+                },
+            })).collect::<Vec<_>>(),
+            "influential_at": sites[0],
+            "influential": carried,
+            "not_influential": not_carried,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        print!("{}", global_table(&g, sites[0], &carried, &not_carried, wall_s, args.threads));
+    }
+    if let Some(mut out) = out {
+        out.write("sobol.csv", global_csv(&g).as_bytes())?;
+        // Total indices of the first site's features, parameters in Table 4.1's order, one panel per feature.
+        let labels: Vec<String> = options.parameters.iter().map(|p| format!("{:>2} {}", p.number, p.name)).collect();
+        let panels: Vec<BarPanel> = g
+            .outputs
+            .iter()
+            .filter(|o| o.output.starts_with(sites[0]))
+            .map(|o| BarPanel {
+                x_label: format!("ST, {}", o.output.trim_start_matches(sites[0]).trim()),
+                values: match &o.indices {
+                    Ok(s) => s.total.iter().map(|i| i.estimate.max(0.0)).collect(),
+                    Err(_) => vec![f64::NAN; labels.len()],
+                },
+            })
+            .collect();
+        let files = bar_chart(
+            &out.staging_dir().join("sobol_total"),
+            &format!("Total Sobol indices of the {} pulse's features ({} runs)", sites[0], g.runs),
+            &labels,
+            &panels,
+        )?;
+        out.staged_plot(&files);
+        let inputs = [InputRecord::network(args.network.network.as_deref())?];
+        for f in out.commit("screen-global", &command_line(), &inputs)? {
+            eprintln!("wrote {}", f.display());
+        }
+    }
+    if g.failed_runs > 0 {
+        eprintln!(
+            "warning: {} of {} runs failed (their rows are left out of every index): {}",
+            g.failed_runs,
+            g.runs,
+            g.failures.join("; ")
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The parameters whose total index reaches [`IDENTIFIABLE_TOTAL_INDEX`] at some feature of `site`, and the rest.
+fn identifiability(g: &GlobalSensitivity, site: &str) -> (Vec<&'static str>, Vec<&'static str>) {
+    let at_site: Vec<&SobolIndices> =
+        g.outputs.iter().filter(|o| o.output.starts_with(site)).filter_map(|o| o.indices.as_ref().ok()).collect();
+    g.parameters.iter().enumerate().partition_map(|(k, name)| {
+        let best = at_site.iter().map(|s| s.total[k].estimate).fold(f64::NEG_INFINITY, f64::max);
+        (best >= IDENTIFIABLE_TOTAL_INDEX, *name)
+    })
+}
+
+trait PartitionMap<T> {
+    fn partition_map(self, f: impl FnMut(T) -> (bool, &'static str)) -> (Vec<&'static str>, Vec<&'static str>);
+}
+
+impl<T, I: Iterator<Item = T>> PartitionMap<T> for I {
+    fn partition_map(self, mut f: impl FnMut(T) -> (bool, &'static str)) -> (Vec<&'static str>, Vec<&'static str>) {
+        let (mut yes, mut no) = (Vec::new(), Vec::new());
+        for x in self {
+            let (keep, name) = f(x);
+            if keep {
+                yes.push(name)
+            } else {
+                no.push(name)
+            }
+        }
+        (yes, no)
+    }
+}
+
+fn global_table(
+    g: &GlobalSensitivity,
+    site: &str,
+    carried: &[&str],
+    not_carried: &[&str],
+    wall_s: f64,
+    threads: usize,
+) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "global sensitivity: first-order S and total ST Sobol indices with 95 % bootstrap intervals, every parameter \
+         uniform over its Table 4.1 range; parameters with ST ≥ 0.02 shown"
+    );
+    for o in &g.outputs {
+        match &o.indices {
+            Err(e) => {
+                let _ = writeln!(out, "\n{}: no indices ({e})", o.output);
+            }
+            Ok(s) => {
+                let _ = writeln!(
+                    out,
+                    "\n{} (variance {:.4e}, {} of {} rows used)",
+                    o.output,
+                    s.variance,
+                    s.rows_used,
+                    s.rows_used + s.rows_dropped
+                );
+                let mut order: Vec<usize> = (0..g.parameters.len()).collect();
+                order.sort_by(|&a, &b| s.total[b].estimate.total_cmp(&s.total[a].estimate));
+                for k in order.into_iter().filter(|&k| s.total[k].estimate >= 0.02) {
+                    let (f, t) = (s.first_order[k], s.total[k]);
+                    let _ = writeln!(
+                        out,
+                        "  {:<17} S {:>6.3} [{:>6.3}, {:>6.3}]   ST {:>6.3} [{:>6.3}, {:>6.3}]",
+                        g.parameters[k], f.estimate, f.lo, f.hi, t.estimate, t.lo, t.hi
+                    );
+                }
+            }
+        }
+    }
+    let _ = writeln!(
+        out,
+        "\nthe {site} pulse's features carry (ST ≥ {IDENTIFIABLE_TOTAL_INDEX} at some feature): {}",
+        carried.join(", ")
+    );
+    let _ = writeln!(
+        out,
+        "and cannot identify (ST < {IDENTIFIABLE_TOTAL_INDEX} at every feature): {}",
+        not_carried.join(", ")
+    );
+    let _ = writeln!(
+        out,
+        "{} model runs ({} failed) in {wall_s:.1} s on {threads} thread(s); the bootstrap intervals treat the \
+         Sobol' rows as independent and are conservative (about 7× the actual error on the Ishigami test)",
+        g.runs, g.failed_runs
+    );
+    out
+}
+
+fn global_csv(g: &GlobalSensitivity) -> String {
+    let mut out =
+        String::from("output,parameter,first_order,first_order_lo,first_order_hi,total,total_lo,total_hi,rows_used\n");
+    for o in &g.outputs {
+        if let Ok(s) = &o.indices {
+            for (k, name) in g.parameters.iter().enumerate() {
+                let (f, t) = (s.first_order[k], s.total[k]);
+                let _ = writeln!(
+                    out,
+                    "{},{name},{},{},{},{},{},{},{}",
+                    o.output, f.estimate, f.lo, f.hi, t.estimate, t.lo, t.hi, s.rows_used
+                );
+            }
+        }
     }
     out
 }
