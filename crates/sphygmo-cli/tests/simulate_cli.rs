@@ -476,3 +476,27 @@ fn screen_refuses_bad_steps_and_sets() {
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && e.contains("kc = 2 is outside its allowed range [0.4, 1]"), "{e}");
 }
+
+#[test]
+fn screen_global_gives_sobol_indices_with_intervals() {
+    // The 0-D closed loop: 8 base rows × 29 = 232 runs, a few seconds.
+    let out = sphygmo(&["screen", "--global", "--model", "lumped", "--rows", "8", "--bootstrap", "50", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["parameters"].as_array().unwrap().len(), 27);
+    assert_eq!(v["runs"].as_u64(), Some(8 * 29));
+    let outputs = v["outputs"].as_array().unwrap();
+    assert_eq!(outputs.len(), 6);
+    // Some outputs may lose too many rows at N = 8 (failed runs); those that have indices carry 27 intervals.
+    let with_indices: Vec<&serde_json::Value> =
+        outputs.iter().filter(|o| o["indices"]["total"].is_array()).collect();
+    assert!(!with_indices.is_empty(), "{v}");
+    for o in with_indices {
+        for i in o["indices"]["total"].as_array().unwrap() {
+            let (lo, e, hi) = (i["lo"].as_f64().unwrap(), i["estimate"].as_f64().unwrap(), i["hi"].as_f64().unwrap());
+            assert!(lo <= hi && e.is_finite(), "{i}");
+        }
+    }
+    let split = v["influential"].as_array().unwrap().len() + v["not_influential"].as_array().unwrap().len();
+    assert_eq!(split, 27);
+}
