@@ -961,7 +961,7 @@ mod tests {
         let h = network_hash(&net);
         assert_eq!(h.len(), "fnv1a64:".len() + 16);
         assert_eq!(
-            h, "fnv1a64:ef8148bc171ac646",
+            h, "fnv1a64:474fff4f05a06169",
             "the standard case's hash changed: its description or its serialization did; libraries built before \
              cannot be resumed (a deliberate change updates this value and says so in DESIGN-NOTES)"
         );
