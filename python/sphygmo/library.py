@@ -85,8 +85,10 @@ class Library:
         """Build (or resume) the library in folder ``out``, as ``sphygmo library build --out OUT``.
 
         ``network``: a :class:`sphygmo.Network` (default the standard case). The space: ``grid`` points per axis
-        over the thesis's ranges, or ``axes={"hr_bpm": (min, max), "elv_max_dyn_cm5": ..., "edv_ml": ...,
-        "omega_percent": ..., "cvp_mmhg": ..., "svr_pru": ...}``; the screening keeps points whose lumped MAP
+        over the thesis's ranges, or ``axes={"hr": (min, max), "elv_max": ..., "edv": ..., "omega": ..., "cvp":
+        ..., "svr": ...}`` in clinical units (bpm, mmHg/ml, ml, % of the cycle, mmHg, PRU), as ``sphygmo space
+        --axis`` takes them (the column names ``hr_bpm``, ``elv_max_mmhg_ml``, ``edv_ml``, ``omega_percent``,
+        ``cvp_mmhg``, ``svr_pru`` too, and the old ``elv_max_dyn_cm5`` in dyn/cm⁵); the screening keeps points whose lumped MAP
         lies in ``map_range`` (mmHg) and cardiac output in ``co_range`` (ml/s). Physics: ``friction``
         (``"poiseuille"``/``"zielke"``), ``wall`` (``"elastic"``/``"viscoelastic"``), ``tolerance`` (the steady
         state, a fraction of pulse pressure), ``beats`` (most per run), ``cfl``. ``limit``: run at most that many of
@@ -169,8 +171,9 @@ class Library:
 
     @property
     def points(self) -> List[Dict[str, Any]]:
-        """The header's points: ``{"index": grid index, "point": {hr_bpm, elv_max_dyn_cm5, edv_ml, omega, cvp_mmhg,
-        svr_pru}}``."""
+        """The header's points as stored (``library.json``, the space's internal units): ``{"index": grid index,
+        "point": {hr_bpm, elv_max_dyn_cm5 (dyn/cm⁵), edv_ml, omega (a fraction of the cycle), cvp_mmhg, svr_pru}}``;
+        :meth:`to_pandas` has them in clinical units (``elv_max_mmhg_ml``, ``omega_percent``)."""
         return list(self.header["points"])
 
     @property
@@ -285,11 +288,12 @@ def estimate(
     network: Any = None,
 ) -> Dict[str, Any]:
     """The six parameters of a measured pressure pulse (mmHg, sampled every ``dt`` s or at ``time``), as
-    ``sphygmo estimate --json``: HR (bpm), Elv,max (mmHg/ml), EDV (ml), Ω (fraction of the cycle), CVP (mmHg),
+    ``sphygmo estimate --json``: HR (bpm), Elv,max (mmHg/ml), EDV (ml), Ω (% of the cycle), CVP (mmHg),
     SVR (PRU), minimizing the relative feature misfit (5.1) between the pulse's features (averaged over its beats)
     and the library's Shepard surrogates at ``site``.
 
-    ``fix={"cvp": 5, "hr": 72}`` holds parameters at known values; ``features`` chooses the features (default the
+    ``fix={"cvp": 5, "hr": 72}`` holds parameters at known values, in the same units (``omega`` in %; the names
+    of ``sphygmo estimate --fix``); ``features`` chooses the features (default the
     thesis's six); ``wave_speed_cm_s`` and ``height_cm`` non-dimensionalize by (4.3.1)–(4.3.5). ``network`` must
     be the library's (default the standard case). Returns ``parameters`` (each ``{value, unit, fixed}``),
     ``features`` (measured and surrogate), ``misfit``, ``library_runs`` and ``warnings`` (``{kind, message}``).

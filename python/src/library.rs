@@ -43,15 +43,6 @@ pub struct PlanRequest {
     pub threads: usize,
 }
 
-/// An axis by the column name of `sphygmo space` (`hr_bpm`, `elv_max_dyn_cm5`, `edv_ml`, `omega_percent`,
-/// `cvp_mmhg`, `svr_pru`).
-fn axis_column(axis: Axis) -> &'static str {
-    match axis {
-        Axis::Omega => "omega_percent",
-        a => a.name(),
-    }
-}
-
 fn pair(what: &str, (a, b): (f64, f64)) -> Result<(f64, f64), Fail> {
     if !(a.is_finite() && b.is_finite() && a < b) {
         return Err(fail(Kind::Config, format!("{what} ({a}, {b}): needs finite MIN < MAX")));
@@ -80,12 +71,12 @@ pub fn plan_header(net: &Network, r: &PlanRequest) -> Result<LibraryHeader, Fail
     let thesis = ParameterSpace::thesis();
     let mut ranges: [(f64, f64); 6] = std::array::from_fn(|k| thesis.range(Axis::ALL[k]));
     for (name, lo, hi) in &r.axes {
-        let axis = Axis::ALL.iter().copied().find(|&a| axis_column(a) == name.trim()).ok_or_else(|| {
-            let known: Vec<&str> = Axis::ALL.iter().map(|&a| axis_column(a)).collect();
-            fail(Kind::Config, format!("axes: unknown axis `{name}`; known: {}", known.join(", ")))
-        })?;
+        // The names and units of `sphygmo space --axis` (Axis::parse_user_value): clinical, or the old
+        // elv_max_dyn_cm5 in dyn/cm⁵.
         let (lo, hi) = pair(&format!("axes[{name}]"), (*lo, *hi))?;
-        ranges[axis.index()] = if axis == Axis::Omega { (lo / 100.0, hi / 100.0) } else { (lo, hi) };
+        let (axis, lo) = Axis::parse_user_value(name, lo).map_err(map_err!(Kind::Config, "axes"))?;
+        let (_, hi) = Axis::parse_user_value(name, hi).map_err(map_err!(Kind::Config, "axes"))?;
+        ranges[axis.index()] = (lo, hi);
     }
     let space = ParameterSpace::new(ranges).map_err(map_err!(Kind::Config, "axes"))?;
     let grid = space.grid(r.grid).map_err(map_err!(Kind::Config, "grid"))?;
@@ -215,17 +206,11 @@ pub fn estimate(
     }
     let mut fixed: [Option<f64>; 6] = [None; 6];
     for (name, value) in &r.fixed {
-        let axis = Axis::from_short_name(name).ok_or_else(|| {
-            let known: Vec<&str> = Axis::ALL.iter().map(|&a| a.short_name()).collect();
-            fail(
-                Kind::Parameter,
-                format!("fix: unknown parameter `{name}`; the estimation parameters are {}", known.join(", ")),
-            )
-        })?;
+        let (axis, value) = Axis::parse_user_value(name, *value).map_err(map_err!(Kind::Parameter, "fix"))?;
         if fixed[axis.index()].is_some() {
             return Err(fail(Kind::Parameter, format!("fix: `{name}` is fixed twice")));
         }
-        fixed[axis.index()] = Some(axis.from_clinical(*value));
+        fixed[axis.index()] = Some(value);
     }
     let scaling = match (r.wave_speed_cm_s, r.height_cm) {
         (None, None) => None,

@@ -135,8 +135,10 @@ def test_library_errors(tmp_path):
         sphygmo.Library.open(tmp_path)
     with pytest.raises(ConfigError, match="grid"):
         sphygmo.Library.build(tmp_path / "lib", grid=1)
-    with pytest.raises(ConfigError, match="unknown axis `heart`"):
+    with pytest.raises(ConfigError, match="unknown parameter `heart`; the estimation parameters are hr"):
         sphygmo.Library.build(tmp_path / "lib", axes={"heart": (1, 2)})
+    with pytest.raises(ConfigError, match="Ω is given in % of the cycle"):
+        sphygmo.Library.build(tmp_path / "lib", axes={"omega": (0.3, 0.4)})
     with pytest.raises(ConfigError, match=r"map_range \(90, 50\): needs finite MIN < MAX"):
         sphygmo.Library.build(tmp_path / "lib", map_range=(90, 50))
     other = tmp_path / "other"

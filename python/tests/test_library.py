@@ -19,10 +19,10 @@ pytestmark = pytest.mark.slow
 SMALL = dict(
     grid=2,
     axes={
-        "hr_bpm": (65, 75),
-        "elv_max_dyn_cm5": (9000, 11000),
-        "edv_ml": (110, 120),
-        "omega_percent": (33, 37),
+        "hr": (65, 75),
+        "elv_max": (9000 / 1333.22, 11000 / 1333.22),
+        "edv": (110, 120),
+        "omega": (33, 37),
         "cvp_mmhg": (4, 6),
         "svr_pru": (0.9, 1.1),
     },

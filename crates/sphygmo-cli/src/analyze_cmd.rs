@@ -24,6 +24,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use crate::file_args::WaveformArg;
 use crate::output::{command_line, refuse_existing, same_file, InputRecord, OutputSet};
 use crate::plot::{line_plot, Panel, Series};
 use crate::waveform_csv::{Sampling, Waveforms};
@@ -76,8 +77,8 @@ pub enum AnalyzeCommand {
     /// Foot-to-foot pulse wave velocity between two columns of the same record (feet by the intersecting-tangent
     /// method, averaged over beats). Prints PWV in m/s and cm/s and the delay in ms.
     Pwv {
-        /// Waveform CSV (time in s).
-        file: PathBuf,
+        #[command(flatten)]
+        file: WaveformArg,
         /// Proximal column, or a site name (then its _pressure_mmhg column).
         #[arg(long, value_name = "COL")]
         from: String,
@@ -92,16 +93,18 @@ pub enum AnalyzeCommand {
         time: String,
     },
     /// Pulse features of each beat and their mean (thesis Figure 4.1): mean, systolic, diastolic and pulse pressure
-    /// (mmHg, or the column's unit), max dP/dt (per s), time to peak, period and time to the dicrotic notch (s);
-    /// with the markers of issue #14: the systolic inflection's time (s) and the augmentation index (second-derivative
-    /// method) of a pressure, and for a velocity (cm/s) or flow (ml/s) column the systolic peaks (count, times s,
-    /// the second peak's prominence as a fraction of the largest) and the reverse flow (volume in ml or cm, start
-    /// and duration in s). `--reference COL` adds the pulse-pressure amplification (PP / PP of COL) and the systolic
-    /// difference (mmHg) to the mean. Beats are detected up to 200 bpm (a faster pulse is read at half its rate);
-    /// the time column must be sampled at 20 Hz or more (below 100 Hz the timing features are coarse: a warning).
+    /// (mmHg, or the column's unit), max dP/dt (mmHg/s, or the column's unit per s), time to peak, period and time
+    /// to the dicrotic notch (s); with the markers of issue #14: the systolic inflection's time (s) and the
+    /// augmentation index (second-derivative method) of a pressure, and for a velocity (cm/s) or flow (ml/s) column
+    /// the systolic peaks (count, times s, the second peak's prominence as a fraction of the largest) and the
+    /// reverse flow (volume in ml or cm, start and duration in s). `--reference COL` adds the pulse-pressure
+    /// amplification (PP / PP of COL) and the systolic difference (mmHg) to the mean. Beats are detected up to 200
+    /// bpm (a faster pulse is read at half its rate); the time column must be sampled at 20 Hz or more (below 100 Hz
+    /// the timing features are coarse: a warning). Only complete beats are reported, from one detected foot to the
+    /// next: a beat cut by the file's start or end is left out; onsets are times of the file.
     Features {
-        /// Waveform CSV (time in s).
-        file: PathBuf,
+        #[command(flatten)]
+        file: WaveformArg,
         /// Column to analyse (default: the first column ending in _pressure_mmhg), or a site name.
         #[arg(long, value_name = "COL")]
         column: Option<String>,
@@ -125,9 +128,10 @@ pub enum AnalyzeCommand {
 /// A record with pressure and flow at one site.
 #[derive(Args)]
 pub struct PairArgs {
-    /// Waveform CSV: a time column (s) and pressure (mmHg) and flow (ml/s) columns; lines starting with # are
-    /// comments.
-    pub file: PathBuf,
+    /// The waveform CSV (`--waveform FILE`, or positional FILE): a time column (s) and pressure (mmHg) and flow
+    /// (ml/s) columns.
+    #[command(flatten)]
+    pub file: WaveformArg,
     /// Site whose columns to use: SITE_pressure_mmhg and SITE_flow_ml_s (spaces in SITE become underscores).
     #[arg(long, value_name = "NAME", conflicts_with_all = ["pressure", "flow"])]
     pub site: Option<String>,
@@ -182,9 +186,9 @@ pub fn run(cmd: AnalyzeCommand) -> Result<ExitCode> {
         AnalyzeCommand::Separate { input, out, z0, upstroke_fraction } => {
             separation(&input, &out, z0, upstroke_fraction)
         }
-        AnalyzeCommand::Pwv { file, from, to, distance_cm, time } => pwv(&file, &from, &to, distance_cm, &time),
+        AnalyzeCommand::Pwv { file, from, to, distance_cm, time } => pwv(file.path()?, &from, &to, distance_cm, &time),
         AnalyzeCommand::Features { file, column, format, time, reference, min_prominence } => {
-            features(&file, column.as_deref(), format, &time, reference.as_deref(), min_prominence)
+            features(file.path()?, column.as_deref(), format, &time, reference.as_deref(), min_prominence)
         }
     }?;
     Ok(ExitCode::SUCCESS)
@@ -301,7 +305,7 @@ fn negligible_flow_harmonics(flow: &[f64], harmonics: &[sphygmo::analysis::imped
 }
 
 fn read_pair(args: &PairArgs) -> Result<Pair> {
-    let csv = Waveforms::read(&args.file)?;
+    let csv = Waveforms::read(args.file.path()?)?;
     let (pressure_col, flow_col) = match &args.site {
         Some(site) => (csv.resolve_site(site, PRESSURE_SUFFIX)?, csv.resolve_site(site, FLOW_SUFFIX)?),
         None => {
@@ -722,7 +726,7 @@ fn features(
         Format::Csv => {
             let mut header = format!(
                 "beat,onset_s,period_s,mean_{unit},systolic_{unit},diastolic_{unit},pulse_pressure_{unit},\
-                 max_dpdt_{unit}_per_s,time_to_peak_s,time_to_notch_s"
+                 max_dpdt_{unit}_s,time_to_peak_s,time_to_notch_s"
             );
             if flow.is_some() {
                 header += &format!(

@@ -21,7 +21,6 @@ use sphygmo::estimate::inversion::{EstimationError, Feature, InversionOptions, S
 use sphygmo::estimate::pulse::{estimate_from_pulse, PulseRequest, PulseWarning, WarningSubject};
 use sphygmo::estimate::shepard::ShepardOptions;
 use sphygmo::estimate::{Axis, EstimationPoint};
-use sphygmo::units::cgs_to_mmhg_per_ml;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -48,7 +47,9 @@ pub struct EstimateArgs {
     #[arg(long, default_value = "time_s", value_name = "COL")]
     pub time: String,
     /// Hold parameters at known values, NAME=VALUE[,NAME=VALUE]: hr (bpm), elv_max (mmHg/ml), edv (ml), omega
-    /// (fraction of the cycle), cvp (mmHg), svr (PRU); e.g. `--fix cvp=5,hr=72` (the thesis fixes CVP, or HR).
+    /// (% of the cycle), cvp (mmHg), svr (PRU), or their column names (hr_bpm, elv_max_mmhg_ml, edv_ml,
+    /// omega_percent, cvp_mmhg, svr_pru); the old elv_max_dyn_cm5 (dyn/cm⁵) is still accepted; e.g.
+    /// `--fix cvp=5,hr=72` (the thesis fixes CVP, or HR).
     #[arg(long = "fix", value_name = "NAME=VALUE,...")]
     pub fix: Vec<String>,
     #[command(flatten)]
@@ -134,10 +135,10 @@ pub fn axis_flag(axis: Axis) -> (&'static str, &'static str) {
     (axis.short_name(), axis.clinical_unit())
 }
 
+/// An estimation parameter by any of its names ([`Axis::from_user_name`]).
 pub fn axis_by_flag(name: &str) -> Result<Axis> {
-    Axis::from_short_name(name).with_context(|| {
-        let known: Vec<&str> = Axis::ALL.iter().map(|&a| a.short_name()).collect();
-        format!("unknown parameter `{}`; the estimation parameters are {}", name.trim(), known.join(", "))
+    Axis::from_user_name(name).map(|(axis, _)| axis).with_context(|| {
+        format!("unknown parameter `{}`; the estimation parameters are {}", name.trim(), Axis::user_names())
     })
 }
 
@@ -147,26 +148,33 @@ fn parse_fixed(specs: &[String]) -> Result<[Option<f64>; 6]> {
     for spec in specs.iter().flat_map(|s| s.split(',')).filter(|s| !s.trim().is_empty()) {
         let (name, value) =
             spec.split_once('=').with_context(|| format!("--fix `{spec}` is not NAME=VALUE (e.g. cvp=5)"))?;
-        let axis = axis_by_flag(name).with_context(|| format!("--fix `{spec}`"))?;
         let v: f64 = value.trim().parse().with_context(|| format!("--fix `{spec}`: `{value}` is not a number"))?;
+        let (axis, v) = Axis::parse_user_value(name, v).with_context(|| format!("--fix `{spec}`"))?;
         if fixed[axis.index()].is_some() {
             bail!("--fix: `{}` is fixed twice (give each parameter once)", axis_flag(axis).0);
         }
-        fixed[axis.index()] = Some(axis.from_clinical(v));
+        fixed[axis.index()] = Some(v);
     }
     Ok(fixed)
 }
 
-/// One line per parameter: name, value in clinical units.
+/// One line per parameter: name, value in clinical units ([`Axis::to_clinical`]), unit.
 pub fn describe_point(p: &EstimationPoint) -> Vec<(String, f64, &'static str)> {
-    vec![
-        ("heart rate".into(), p.hr_bpm, "bpm"),
-        ("peak LV elastance Elv,max".into(), cgs_to_mmhg_per_ml(p.elv_max_dyn_cm5), "mmHg/ml"),
-        ("end-diastolic volume EDV".into(), p.edv_ml, "ml"),
-        ("ejection period Ω".into(), 100.0 * p.omega, "% of the cycle"),
-        ("central venous pressure CVP".into(), p.cvp_mmhg, "mmHg"),
-        ("systemic vascular resistance SVR".into(), p.svr_pru, "PRU"),
-    ]
+    let words = |a: Axis| match a {
+        Axis::HeartRate => "heart rate",
+        Axis::ElvMax => "peak LV elastance Elv,max",
+        Axis::Edv => "end-diastolic volume EDV",
+        Axis::Omega => "ejection period Ω",
+        Axis::Cvp => "central venous pressure CVP",
+        Axis::Svr => "systemic vascular resistance SVR",
+    };
+    Axis::ALL
+        .iter()
+        .map(|&a| {
+            let unit = if a == Axis::Omega { "% of the cycle" } else { a.clinical_unit() };
+            (words(a).to_string(), a.to_clinical(p.get(a)), unit)
+        })
+        .collect()
 }
 
 pub fn run(args: EstimateArgs) -> Result<ExitCode> {

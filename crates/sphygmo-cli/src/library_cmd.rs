@@ -6,14 +6,16 @@
 //! and the runs are defined in `sphygmo::estimate::library`. This module parses the arguments, shows progress and
 //! prints what the store returns.
 
+use crate::file_args::LibraryDirArg;
 use crate::network_cmd::NetworkArg;
 use crate::output::{command_line, sha256_hex, update_manifest, InputRecord};
 use crate::simulate_cmd::PhysicsArgs;
-use crate::space_cmd::ScreenedSpaceArgs;
+use crate::space_cmd::{round_sig, ScreenedSpaceArgs};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use sphygmo::estimate::library::{plan, Library, LibraryPhysics, LibraryPoint, LibraryRun};
+use sphygmo::estimate::library::{plan, Library, LibraryHeader, LibraryPhysics, LibraryPoint, LibraryRun};
+use sphygmo::estimate::Axis;
 use sphygmo::network::Network;
 use sphygmo::solver::SolverOptions;
 use sphygmo_store::{LibraryDir, Shard, TableStatus, HEADER_FILE, TABLE_FILE};
@@ -34,8 +36,8 @@ pub enum LibraryCommand {
     /// Summarize a library: its physics, points, finished, failed, missing and unreadable runs, run times, sites,
     /// network content hash, shard, and whether its Parquet table is current.
     Show {
-        /// The library directory.
-        dir: PathBuf,
+        #[command(flatten)]
+        library: LibraryDirArg,
     },
 }
 
@@ -108,7 +110,7 @@ pub fn run(cmd: LibraryCommand) -> Result<ExitCode> {
     match cmd {
         LibraryCommand::Build(args) => build(args),
         LibraryCommand::Merge(args) => merge(args),
-        LibraryCommand::Show { dir } => show(&dir),
+        LibraryCommand::Show { library } => show(library.path()?),
     }
 }
 
@@ -341,9 +343,38 @@ fn summary(library: &Library) -> String {
     s
 }
 
+/// The library's space and screening in clinical units (the header stores the space's internal units, E_lv,max
+/// in dyn/cm⁵ and Ω as a fraction; a header of any version reads the same way).
+fn space_line(h: &LibraryHeader) -> String {
+    let space = h.space();
+    let axes: Vec<String> = Axis::ALL
+        .iter()
+        .map(|&a| {
+            let (lo, hi) = space.range(a);
+            format!(
+                "{} {}–{} {}",
+                a.short_name(),
+                round_sig(a.to_clinical(lo), 6),
+                round_sig(a.to_clinical(hi), 6),
+                a.clinical_unit()
+            )
+        })
+        .collect();
+    format!(
+        "space: {}; {} points per axis; kept where MAP {}–{} mmHg and CO {}–{} ml/s",
+        axes.join(", "),
+        h.grid_points_per_axis,
+        h.map_range_mmhg.0,
+        h.map_range_mmhg.1,
+        h.co_range_ml_s.0,
+        h.co_range_ml_s.1
+    )
+}
+
 fn show(dir: &Path) -> Result<ExitCode> {
     let library = load_library(dir)?;
     print!("{}", summary(&library));
+    println!("{}", space_line(&library.header));
     println!("sites: {}", library.header.sites.join(", "));
     match &library.header.network_hash {
         Some(h) => println!("network content: {h}"),

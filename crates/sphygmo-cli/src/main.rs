@@ -6,6 +6,7 @@ mod bench_cmd;
 mod benchmark_cmd;
 mod compare_cmd;
 mod estimate_cmd;
+mod file_args;
 mod import_cmd;
 mod library_cmd;
 mod lumped_cmd;
@@ -64,7 +65,7 @@ enum Command {
     /// optionally on in time with resistance steps and the baroreflex; pressures in mmHg, flows in ml/s and L/min,
     /// resistance in PRU.
     Lumped(lumped_cmd::LumpedArgs),
-    /// The physiological parameter space (Section 4.4): a grid over HR (bpm), Elv,max (dyn/cm⁵), EDV (ml), Ω (%),
+    /// The physiological parameter space (Section 4.4): a grid over HR (bpm), Elv,max (mmHg/ml), EDV (ml), Ω (%),
     /// CVP (mmHg) and SVR (PRU), each point run in the reduced lumped model, the points with physiological MAP
     /// (mmHg) and CO (ml/s) kept.
     Space(space_cmd::SpaceArgs),

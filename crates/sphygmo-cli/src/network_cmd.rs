@@ -1,5 +1,6 @@
 //! `sphygmo network …`: show, flows, check and export network descriptions.
 
+use crate::file_args::NetworkFileArg;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use sphygmo::network::{self, Network, NetworkError, STANDARD_CASE_TOML};
@@ -23,8 +24,8 @@ pub enum NetworkCommand {
     },
     /// Validate a description: print every problem found, exit 1 if there is any.
     Check {
-        /// The network description (TOML).
-        file: PathBuf,
+        #[command(flatten)]
+        file: NetworkFileArg,
     },
     /// Print the embedded standard case (TOML), to copy and edit.
     Export,
@@ -82,7 +83,7 @@ pub fn run(cmd: NetworkCommand) -> Result<ExitCode> {
             print!("{}", flows_table(&network.load()?, format));
             Ok(ExitCode::SUCCESS)
         }
-        NetworkCommand::Check { file } => check(&file),
+        NetworkCommand::Check { file } => check(file.path()?),
         NetworkCommand::Export => {
             print!("{STANDARD_CASE_TOML}");
             Ok(ExitCode::SUCCESS)
@@ -248,24 +249,44 @@ fn show_table(net: &Network) -> String {
         d.blood.viscosity_poise
     );
     out.push_str(&format!(
-        "{:>3} {:<22} {:>3} {:>6} {:>5} {:>5} {:>6} {:>6} {:>5} {:>5} {:>6} {:>6} {:>7} {:>7} {:>7} {:>7} {:>7}\n",
+        "{:>3} {:<22} {:>3} {:>6} {:>5} {:>7} {:>8} {:>8} {:>13} {:>6} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8} {:>10}\n",
         "id",
         "name",
         "×",
-        "L cm",
+        "L (cm)",
         "nodes",
-        "dx cm",
-        "A0p cm²",
-        "A0d cm²",
-        "E 1e6",
-        "h mm",
-        "c0p",
-        "c0d",
-        "Q ml/s",
-        "leak",
-        "Z0 PRU",
-        "Rs PRU",
-        "Cs ml/mmHg"
+        "dx (cm)",
+        "A0 prox",
+        "A0 dist",
+        "E",
+        "h",
+        "c0 prox",
+        "c0 dist",
+        "Q in",
+        "leakage",
+        "Z0",
+        "Rs",
+        "Cs"
+    ));
+    out.push_str(&format!(
+        "{:>3} {:<22} {:>3} {:>6} {:>5} {:>7} {:>8} {:>8} {:>13} {:>6} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8} {:>10}\n",
+        "",
+        "",
+        "",
+        "",
+        "",
+        "",
+        "(cm²)",
+        "(cm²)",
+        "(10⁶ dyn/cm²)",
+        "(mm)",
+        "(cm/s)",
+        "(cm/s)",
+        "(ml/s)",
+        "(ml/s)",
+        "(PRU)",
+        "(PRU)",
+        "(ml/mmHg)"
     ));
     for (s, seg) in net.segments().iter().enumerate() {
         let g = &net.geometry()[s];
@@ -283,7 +304,7 @@ fn show_table(net: &Network) -> String {
             None => ("-".into(), "-".into(), "-".into()),
         };
         out.push_str(&format!(
-            "{:>3} {:<22} {:>3} {:>6.2} {:>5} {:>5.3} {:>6.3} {:>6.3} {:>5} {:>5.2} {:>6.1} {:>6.1} {:>7.2} {:>7.3} {:>7} {:>7} {:>7}\n",
+            "{:>3} {:<22} {:>3} {:>6.2} {:>5} {:>7.3} {:>8.3} {:>8.3} {:>13} {:>6.2} {:>8.1} {:>8.1} {:>9.2} {:>9.3} {:>8} {:>8} {:>10}\n",
             seg.id,
             truncate(&seg.name, 22),
             net.multiplicity(s),
@@ -304,7 +325,10 @@ fn show_table(net: &Network) -> String {
         ));
     }
     out.push_str(&format!(
-        "\n× = anatomical copies the segment stands for (mirrored pairs); leak = flow lost to side branches along it.\n\
+        "\n× = anatomical copies the segment stands for (mirrored pairs); prox/dist = at the proximal/distal end; E = \
+         Young's modulus; h = wall thickness; c0 = wave speed at the reference pressure; Q in = mean flow entering \
+         the segment (Murray's law); leakage = mean flow lost to side branches along it; Z0, Rs, Cs = the terminal \
+         windkessel's characteristic impedance, resistance and compliance.\n\
          {} segments, {} junctions, {} terminals, {} nodes\n\
          cardiac output at the reference state: {:.2} ml/s = {:.2} L/min\n\
          peripheral resistance (P0 − Pv)/Q: {}\n\

@@ -14,7 +14,7 @@ use sphygmo::estimate::selftest::{
     mean_errors, random_cases, run_case, surrogate_errors, thesis_cases, thesis_result, CaseResult, SelfTestSetup,
     THESIS_SURROGATE_ERRORS_PERCENT,
 };
-use sphygmo::estimate::{Axis, ScreeningCriteria};
+use sphygmo::estimate::{Axis, EstimationPoint, ScreeningCriteria};
 use sphygmo::solver::Parameters;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -39,7 +39,8 @@ pub struct SelftestArgs {
     /// The site whose pressure is read.
     #[arg(long, default_value = "radial")]
     pub site: String,
-    /// Parameters held at their true values, comma-separated: hr, elv_max, edv, omega, cvp, svr (the thesis: cvp).
+    /// Parameters held at their true values, comma-separated: hr, elv_max, edv, omega, cvp, svr (the thesis: cvp;
+    /// the column names hr_bpm, elv_max_mmhg_ml, ... and the old elv_max_dyn_cm5 are accepted too).
     #[arg(long, value_delimiter = ',', value_name = "LIST")]
     pub fix: Vec<String>,
     #[command(flatten)]
@@ -50,6 +51,11 @@ pub struct SelftestArgs {
     /// Print JSON instead of tables.
     #[arg(long)]
     pub json: bool,
+}
+
+/// A point as JSON in clinical units, keyed by the column names (`elv_max_mmhg_ml`, `omega_percent`, ...).
+fn clinical_json(p: &EstimationPoint) -> serde_json::Value {
+    p.clinical().into_iter().map(|(name, v)| (name.to_string(), serde_json::json!(v))).collect()
 }
 
 fn opt(v: Option<f64>, width: usize, decimals: usize) -> String {
@@ -132,8 +138,8 @@ pub fn run(args: SelftestArgs) -> Result<ExitCode> {
             .map(|r| {
                 serde_json::json!({
                     "case": r.case.label,
-                    "truth": r.case.truth,
-                    "estimate": r.estimate.as_ref().map(|e| e.point),
+                    "truth": clinical_json(&r.case.truth),
+                    "estimate": r.estimate.as_ref().map(|e| clinical_json(&e.point)),
                     "misfit": r.estimate.as_ref().map(|e| e.misfit),
                     "errors": r.errors,
                     "simulated_features": r.simulated,
@@ -147,7 +153,7 @@ pub fn run(args: SelftestArgs) -> Result<ExitCode> {
             "site": args.site,
             "fixed": fixed_names,
             "features": features.iter().map(|f| f.name()).collect::<Vec<_>>(),
-            "parameters": Axis::ALL.iter().map(|a| a.name()).collect::<Vec<_>>(),
+            "parameters": Axis::ALL.iter().map(|a| a.column_name()).collect::<Vec<_>>(),
             "library_runs": surrogates.runs(),
             "physics": library.header.physics,
             "cases": cases_json,

@@ -90,10 +90,11 @@ pub struct PhysicsArgs {
     /// description's [physics] table if it has one, else viscoelastic.
     #[arg(long, value_enum)]
     pub wall: Option<WallArg>,
-    /// The standard case's calibration: `calibrated` (the network's own values: Elv,max 6000 dyn/cm⁵, initial
-    /// venous pressure 4.5 mmHg, Table 3.1's moduli as static ones; tuned for CO about 6 L/min and MAP about
-    /// 100 mmHg) or `thesis` (the thesis's printed Elv,max 1.0e4 dyn/cm⁵ of Section 3.1.5, venous pressure 8 mmHg
-    /// and the instantaneous reading of the moduli). `--set` and `--creep-reference` override it.
+    /// The standard case's calibration: `calibrated` (the network's own values: Elv,max 4.50 mmHg/ml = 6000
+    /// dyn/cm⁵, initial venous pressure 4.5 mmHg, Table 3.1's moduli as static ones; tuned for CO about 6 L/min and
+    /// MAP about 100 mmHg) or `thesis` (the thesis's printed Elv,max 7.50 mmHg/ml = 1.0e4 dyn/cm⁵ of Section
+    /// 3.1.5, venous pressure 8 mmHg and the instantaneous reading of the moduli). `--set` and `--creep-reference`
+    /// override it.
     #[arg(long, value_enum, default_value_t = PresetArg::Calibrated)]
     pub preset: PresetArg,
     /// Which modulus of the viscoelastic wall Table 3.1's Young's moduli are: static (the fully crept wall's: the

@@ -10,7 +10,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use sphygmo::estimate::{screen, Axis, Grid, ParameterSpace, ScreenedPoint, ScreeningCriteria};
 use sphygmo::solver::LumpedOptions;
-use sphygmo::units::{cgs_to_mmhg_per_ml, cgs_to_pru, ml_s_to_l_min};
+use sphygmo::units::{cgs_to_pru, ml_s_to_l_min};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -26,7 +26,7 @@ pub struct SpaceArgs {
     /// Set one of the other (fixed) model parameters, NAME=VALUE in clinical units (see `simulate --list-params`).
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
-    /// Write the kept points here as CSV: index, the six parameters (hr_bpm, elv_max_dyn_cm5, elv_max_mmhg_ml,
+    /// Write the kept points here as CSV: index, the six parameters in clinical units (hr_bpm, elv_max_mmhg_ml,
     /// edv_ml, omega_percent, cvp_mmhg, svr_pru), map_mmhg, co_ml_s, co_l_min, stroke_volume_ml.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
@@ -48,9 +48,10 @@ pub struct ScreenedSpaceArgs {
     /// Keep points whose cardiac output lies in MIN,MAX (ml/s).
     #[arg(long, default_value = "50,110", value_name = "MIN,MAX")]
     pub co_range: String,
-    /// Override an axis's range, AXIS=MIN,MAX: hr_bpm (bpm, default 40,110), elv_max_dyn_cm5 (dyn/cm⁵,
-    /// 1000,15000), edv_ml (ml, 30,120), omega_percent (% of the cycle, 30,60), cvp_mmhg (mmHg, 0,30), svr_pru
-    /// (PRU = mmHg·s/ml, 0.5,2); repeatable.
+    /// Override an axis's range, AXIS=MIN,MAX, in clinical units: hr (bpm, default 40,110), elv_max (mmHg/ml,
+    /// 0.750064,11.250956: the thesis's 1000–15000 dyn/cm⁵), edv (ml, 30,120), omega (% of the cycle, 30,60), cvp
+    /// (mmHg, 0,30), svr (PRU = mmHg·s/ml, 0.5,2); repeatable. The column names (hr_bpm, elv_max_mmhg_ml, edv_ml,
+    /// omega_percent, cvp_mmhg, svr_pru) are accepted too, and the old elv_max_dyn_cm5 with MIN,MAX in dyn/cm⁵.
     #[arg(long = "axis", value_name = "AXIS=MIN,MAX")]
     pub axes: Vec<String>,
 }
@@ -79,20 +80,14 @@ fn parse_pair(text: &str, what: &str) -> Result<(f64, f64)> {
     Ok((a, b))
 }
 
-/// The CSV's name for an axis (Ω in percent).
+/// The CSV's name for an axis, with its clinical unit.
 fn column(axis: Axis) -> &'static str {
-    match axis {
-        Axis::Omega => "omega_percent",
-        a => a.name(),
-    }
+    axis.column_name()
 }
 
-/// An axis value in the CSV's unit.
+/// An axis value in its clinical unit.
 fn shown(axis: Axis, value: f64) -> f64 {
-    match axis {
-        Axis::Omega => 100.0 * value,
-        _ => value,
-    }
+    axis.to_clinical(value)
 }
 
 fn shown_range(space: &ParameterSpace, axis: Axis) -> (f64, f64) {
@@ -105,12 +100,10 @@ fn space_from(overrides: &[String]) -> Result<ParameterSpace> {
     let mut ranges: [(f64, f64); 6] = std::array::from_fn(|k| thesis.range(Axis::ALL[k]));
     for o in overrides {
         let (name, pair) = o.split_once('=').with_context(|| format!("--axis `{o}` is not AXIS=MIN,MAX"))?;
-        let axis = Axis::ALL.iter().copied().find(|&a| column(a) == name.trim()).with_context(|| {
-            let known: Vec<&str> = Axis::ALL.iter().map(|&a| column(a)).collect();
-            format!("--axis `{o}`: unknown axis `{}`; known: {}", name.trim(), known.join(", "))
-        })?;
-        let (lo, hi) = parse_pair(pair, &format!("--axis {}", column(axis)))?;
-        ranges[axis.index()] = if axis == Axis::Omega { (lo / 100.0, hi / 100.0) } else { (lo, hi) };
+        let (lo, hi) = parse_pair(pair, &format!("--axis {}", name.trim()))?;
+        let (axis, lo) = Axis::parse_user_value(name, lo).with_context(|| format!("--axis `{o}`"))?;
+        let (_, hi) = Axis::parse_user_value(name, hi).with_context(|| format!("--axis `{o}`"))?;
+        ranges[axis.index()] = (lo, hi);
     }
     Ok(ParameterSpace::new(ranges)?)
 }
@@ -120,9 +113,6 @@ fn csv(kept: &[ScreenedPoint]) -> String {
     for a in Axis::ALL {
         out.push(',');
         out.push_str(column(a));
-        if a == Axis::ElvMax {
-            out.push_str(",elv_max_mmhg_ml");
-        }
     }
     out.push_str(",map_mmhg,co_ml_s,co_l_min,stroke_volume_ml\n");
     for k in kept {
@@ -130,9 +120,6 @@ fn csv(kept: &[ScreenedPoint]) -> String {
         for a in Axis::ALL {
             let v = k.point.get(a);
             let _ = write!(out, ",{}", shown(a, v));
-            if a == Axis::ElvMax {
-                let _ = write!(out, ",{:.6}", cgs_to_mmhg_per_ml(v));
-            }
         }
         let _ = writeln!(
             out,
@@ -146,9 +133,9 @@ fn csv(kept: &[ScreenedPoint]) -> String {
     out
 }
 
-/// A value with at most 4 decimals and no trailing zeros, for the node labels (23.3333 bpm, 0.5 PRU).
-fn round_sig(v: f64) -> String {
-    let s = format!("{v:.4}");
+/// A value with at most `decimals` decimals and no trailing zeros, for labels (23.3333 bpm, 0.5 PRU at 4).
+pub(crate) fn round_sig(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
     s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
@@ -161,7 +148,7 @@ fn distribution(kept: &[ScreenedPoint], grid: &sphygmo::estimate::Grid) -> Strin
             counts[grid.coordinates(k.index)[a.index()]] += 1;
         }
         let cells: Vec<String> = (0..grid.points_per_axis())
-            .map(|j| format!("{}: {}", round_sig(shown(a, grid.node(a, j))), counts[j]))
+            .map(|j| format!("{}: {}", round_sig(shown(a, grid.node(a, j)), 4), counts[j]))
             .collect();
         let _ = writeln!(s, "  {:<16} {}", column(a), cells.join("  "));
     }
@@ -177,7 +164,7 @@ fn plot(path: &Path, kept: &[ScreenedPoint], space: &ParameterSpace, title: &str
                 let (x, y) = (shown(ax, k.point.get(ax)), shown(ay, k.point.get(ay)));
                 counts.entry((x.to_bits(), y.to_bits())).or_insert((x, y, 0.0)).2 += 1.0;
             }
-            let unit = |a: Axis| if a == Axis::Omega { "%".to_string() } else { a.unit().to_string() };
+            let unit = |a: Axis| a.clinical_unit();
             cells.push(ScatterCell {
                 x_label: format!("{} ({})", column(ax), unit(ax)),
                 y_label: format!("{} ({})", column(ay), unit(ay)),

@@ -825,3 +825,73 @@ fn a_tiny_pulse_pressure_is_warned_about() {
     let (_, err) = run_in(dir.path(), &["analyze", "features", f.to_str().unwrap()], 0);
     assert!(!err.contains("implausibly small"), "{err}");
 }
+
+/// Every analysis takes the record as `--waveform FILE`, as `estimate` does, or positionally as before: the same
+/// output either way; both at once, or neither, refused by the parser.
+#[test]
+fn analyses_take_the_waveform_flag_and_the_old_positional_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), "rec.csv", &standard_record());
+    let f = file.to_str().unwrap();
+    let pwv = ["--from", "aortic_root", "--to", "radial", "--distance-cm", "60"];
+    for (cmd, extra) in [("features", &[][..]), ("pwv", &pwv[..])] {
+        let mut flag = vec!["analyze", cmd, "--waveform", f];
+        flag.extend(extra);
+        let mut positional = vec!["analyze", cmd, f];
+        positional.extend(extra);
+        let (a, _) = run_in(dir.path(), &flag, 0);
+        let (b, _) = run_in(dir.path(), &positional, 0);
+        assert_eq!(a, b, "{cmd}");
+        let mut both = vec!["analyze", cmd, "--waveform", f, f];
+        both.extend(extra);
+        let (_, err) = run_in(dir.path(), &both, 2);
+        assert!(err.contains("--waveform <FILE>"), "{err}");
+    }
+    for cmd in ["impedance", "separate"] {
+        let out = dir.path().join(cmd);
+        let (a, _) = run_in(dir.path(), &["analyze", cmd, "--waveform", f, "--out", out.to_str().unwrap()], 0);
+        assert!(a.contains("wrote"), "{a}");
+        let (_, err) = run_in(dir.path(), &["analyze", cmd, "--out", out.to_str().unwrap()], 2);
+        assert!(err.contains("--waveform <FILE>"), "{err}");
+    }
+}
+
+/// A record whose first beat is cut (it starts in the upstroke, 30 ms after a foot): only complete beats, from one
+/// detected foot to the next, are reported, so the cut beat is left out rather than given an onset before the
+/// file's first sample or at it; every onset is a time of the file, in pressure and in flow.
+#[test]
+fn a_record_whose_first_beat_is_cut_reports_only_its_complete_beats() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = flow_coefficients();
+    // The flow starts at phase 0 of each period: with t + 0.03, the record begins 30 ms into an ejection. The
+    // time column starts at 5 s, so that the file's span is not the signal's.
+    let mut s = String::from("time_s,aortic_root_pressure_mmhg,aortic_root_flow_ml_s\n");
+    let rows = (6.0 * PERIOD / DT) as usize;
+    for i in 0..rows {
+        let t = i as f64 * DT;
+        let (p, q) = aortic(&c, t + 0.03);
+        s.push_str(&format!("{:.4},{p:.6},{q:.6}\n", 5.0 + t));
+    }
+    let file = write(dir.path(), "cut.csv", &s);
+    let (t0, end) = (5.0, 5.0 + (rows - 1) as f64 * DT);
+    for column in ["aortic_root_pressure_mmhg", "aortic_root_flow_ml_s"] {
+        let (out, _) = run_in(
+            dir.path(),
+            &["analyze", "features", "--waveform", file.to_str().unwrap(), "--column", column, "--format", "json"],
+            0,
+        );
+        let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let beats = doc["beats"].as_array().unwrap();
+        // Six periods, the first cut: the feet of periods 2..6 bound four complete beats.
+        assert_eq!(beats.len(), 4, "{column}: {out}");
+        for b in beats {
+            let onset = b["onset_s"].as_f64().unwrap();
+            assert!((t0..=end).contains(&onset), "{column}: onset {onset} outside the file's {t0}–{end} s");
+            assert!((b["period_s"].as_f64().unwrap() - PERIOD).abs() < 2e-3, "{column}: {b}");
+        }
+        // The first onset is the first whole beat's foot: the next ejection starts 0.77 s into the file (one period
+        // less the 30 ms cut); the pressure's foot follows it by some 20 ms.
+        let first = beats[0]["onset_s"].as_f64().unwrap() - t0;
+        assert!((0.74..0.80).contains(&first), "{column}: first onset {first} s into the file");
+    }
+}

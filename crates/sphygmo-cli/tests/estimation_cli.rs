@@ -79,6 +79,42 @@ fn write_synthetic_library(dir: &Path) {
     }
 }
 
+/// `library show` takes `--library DIR`, as `estimate` and `selftest` do, or the folder positionally as before, and
+/// prints the space in clinical units. A header as older sphygmos wrote it still loads: the stored names and units
+/// are the same (`elv_max_dyn_cm5` in dyn/cm⁵, `omega` a fraction of the cycle: a file format, not what a user
+/// types), and a version-1 header (no network hash) is shown with the same space.
+#[test]
+fn library_show_takes_the_library_flag_and_reads_an_old_header_in_clinical_units() {
+    let dir = temp_dir("library-show");
+    let lib = dir.join("lib");
+    write_synthetic_library(&lib);
+    let l = lib.to_str().unwrap();
+    let flag = sphygmo(&["library", "show", "--library", l]);
+    let positional = sphygmo(&["library", "show", l]);
+    assert!(flag.status.success(), "{}", text(&flag).1);
+    assert_eq!(flag.stdout, positional.stdout);
+    let space = "space: hr 40–110 bpm, elv_max 0.750064–11.250956 mmHg/ml, edv 30–120 ml, omega 30–60 %, cvp 0–30 \
+                 mmHg, svr 0.5–2 PRU; 4 points per axis";
+    assert!(text(&flag).0.contains(space), "{}", text(&flag).0);
+    let both = sphygmo(&["library", "show", "--library", l, l]);
+    assert_eq!(both.status.code(), Some(2), "{}", text(&both).1);
+    // The header as stored, by the names it has always had.
+    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(lib.join("library.json")).unwrap()).unwrap();
+    let axes: Vec<&str> = v["ranges"].as_array().unwrap().iter().map(|r| r["axis"].as_str().unwrap()).collect();
+    assert_eq!(axes, ["hr_bpm", "elv_max_dyn_cm5", "edv_ml", "omega", "cvp_mmhg", "svr_pru"]);
+    assert_eq!((v["ranges"][1]["max"].as_f64(), v["ranges"][3]["max"].as_f64()), (Some(15000.0), Some(0.6)));
+    let point = &v["points"][0]["point"];
+    assert!(point["elv_max_dyn_cm5"].as_f64().unwrap() >= 1000.0 && point["omega"].as_f64().unwrap() < 1.0);
+    // Version 1, as the first libraries were written.
+    v["version"] = 1.into();
+    v.as_object_mut().unwrap().remove("network_hash");
+    std::fs::write(lib.join("library.json"), serde_json::to_vec_pretty(&v).unwrap()).unwrap();
+    let old = sphygmo(&["library", "show", "--library", l]);
+    assert!(old.status.success(), "{}", text(&old).1);
+    assert!(text(&old).0.contains(space) && text(&old).0.contains("format version 1"), "{}", text(&old).0);
+    std::fs::remove_dir_all(dir).ok();
+}
+
 #[test]
 fn estimate_and_selftest_run_on_a_library_and_report_clearly() {
     let dir = temp_dir("estimate");
@@ -106,6 +142,24 @@ fn estimate_and_selftest_run_on_a_library_and_report_clearly() {
     assert_eq!(v["parameters"]["cvp"]["value"], 5.0);
     assert_eq!(v["parameters"]["hr"]["fixed"], true);
     assert!(v["misfit"].as_f64().unwrap().is_finite());
+    // Ω in %, Elv,max in mmHg/ml, in and out; the old elv_max_dyn_cm5 in dyn/cm⁵; a fraction for Ω refused.
+    assert_eq!(v["parameters"]["omega"]["unit"], "%");
+    assert_eq!(v["parameters"]["elv_max"]["unit"], "mmHg/ml");
+    let omega = v["parameters"]["omega"]["value"].as_f64().unwrap();
+    assert!((30.0..=60.0).contains(&omega), "Ω in % of the cycle: {omega}");
+    let fixed = |fix: &str| -> serde_json::Value {
+        let o = sphygmo(&["estimate", "--library", l, "--waveform", w, "--fix", fix, "--json"]);
+        assert!(o.status.success(), "{fix}: {}", text(&o).1);
+        serde_json::from_str(&text(&o).0).unwrap()
+    };
+    let v = fixed("omega=45,elv_max=6");
+    assert!((v["parameters"]["omega"]["value"].as_f64().unwrap() - 45.0).abs() < 1e-9, "{}", v["parameters"]);
+    assert!((v["parameters"]["elv_max"]["value"].as_f64().unwrap() - 6.0).abs() < 1e-9);
+    let old = fixed("omega_percent=45,elv_max_dyn_cm5=7999.32");
+    assert!((old["parameters"]["omega"]["value"].as_f64().unwrap() - 45.0).abs() < 1e-9, "{}", old["parameters"]);
+    assert!((old["parameters"]["elv_max"]["value"].as_f64().unwrap() - 6.0).abs() < 1e-9);
+    let o = sphygmo(&["estimate", "--library", l, "--waveform", w, "--fix", "omega=0.45"]);
+    assert!(!o.status.success() && text(&o).1.contains("Ω is given in % of the cycle"), "{}", text(&o).1);
     // Non-dimensionalized: twice the model's wave speed at its height.
     let o = sphygmo(&["estimate", "--library", l, "--waveform", w, "--wave-speed-cm-s", "924", "--height-cm", "165"]);
     assert!(o.status.success(), "{}", text(&o).1);
@@ -127,6 +181,16 @@ fn estimate_and_selftest_run_on_a_library_and_report_clearly() {
         stdout.contains("Table 4.13") && stdout.contains("mean") && stdout.contains("surrogate accuracy"),
         "{stdout}"
     );
+    // Its JSON in clinical units, by the column names.
+    let o = sphygmo(&["selftest", "--library", l, "--cases", "1", "--fix", "cvp_mmhg", "--json"]);
+    assert!(o.status.success(), "{}", text(&o).1);
+    let v: serde_json::Value = serde_json::from_str(&text(&o).0).unwrap();
+    let names = ["hr_bpm", "elv_max_mmhg_ml", "edv_ml", "omega_percent", "cvp_mmhg", "svr_pru"];
+    assert_eq!(v["parameters"], serde_json::json!(names));
+    assert_eq!(v["fixed"], serde_json::json!(["cvp"]));
+    let truth = &v["cases"][0]["truth"];
+    assert!((0.75..=11.26).contains(&truth["elv_max_mmhg_ml"].as_f64().unwrap()), "{truth}");
+    assert!((30.0..=60.0).contains(&truth["omega_percent"].as_f64().unwrap()), "{truth}");
 }
 
 /// A radial-like pulse (mmHg) at 75 bpm: `pressure(t)` for t in s. `irregular` alternates 0.5 s and 1.2 s beats.

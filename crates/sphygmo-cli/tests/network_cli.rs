@@ -89,6 +89,45 @@ fn exported_standard_case_checks_clean_and_shows() {
     std::fs::remove_file(path).ok();
 }
 
+/// `network check` takes the file as `--network FILE`, as every other command does, or positionally as before;
+/// both at once, or neither, is refused by the parser.
+#[test]
+fn network_check_takes_the_network_flag_and_the_old_positional_file() {
+    let out = sphygmo(&["network", "export"]);
+    let path = std::env::temp_dir().join(format!("sphygmo-check-flag-{}.toml", std::process::id()));
+    std::fs::write(&path, &out.stdout).unwrap();
+    let p = path.to_str().unwrap();
+    let flag = sphygmo(&["network", "check", "--network", p]);
+    let positional = sphygmo(&["network", "check", p]);
+    assert!(flag.status.success(), "{}", stderr(&flag));
+    assert_eq!(flag.stdout, positional.stdout);
+    assert!(stdout(&flag).contains("valid: 28 segments"), "{}", stdout(&flag));
+    for args in [vec!["network", "check", "--network", p, p], vec!["network", "check"]] {
+        let out = sphygmo(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(stderr(&out).contains("--network <FILE>"), "{args:?}: {}", stderr(&out));
+    }
+    std::fs::remove_file(path).ok();
+}
+
+/// Every column of `network show` names its quantity's unit.
+#[test]
+fn network_show_headers_carry_units() {
+    let out = sphygmo(&["network", "show"]);
+    assert!(out.status.success());
+    let text = stdout(&out);
+    let mut lines = text.lines().skip_while(|l| !l.trim_start().starts_with("id"));
+    let (names, units) = (lines.next().unwrap(), lines.next().unwrap());
+    for name in ["L (cm)", "dx (cm)", "A0 prox", "A0 dist", "E", "c0 prox", "c0 dist", "Q in", "leakage", "Z0", "Cs"] {
+        assert!(names.contains(name), "{name} missing: {names}");
+    }
+    for unit in ["(cm²)", "(10⁶ dyn/cm²)", "(mm)", "(cm/s)", "(ml/s)", "(PRU)", "(ml/mmHg)"] {
+        assert!(units.contains(unit), "{unit} missing: {units}");
+    }
+    assert!(!names.contains("E 1e6") && !names.contains("c0p") && !names.contains(" leak "), "{names}");
+    assert!(text.contains("leakage = mean flow lost to side branches along it"), "{text}");
+}
+
 #[test]
 fn a_missing_file_is_a_clear_error() {
     let out = sphygmo(&["network", "show", "--network", "/nonexistent/net.toml"]);

@@ -25,7 +25,6 @@ fn space_keeps_only_physiological_points_and_writes_them_with_their_projections(
         [
             "index",
             "hr_bpm",
-            "elv_max_dyn_cm5",
             "elv_max_mmhg_ml",
             "edv_ml",
             "omega_percent",
@@ -41,9 +40,11 @@ fn space_keeps_only_physiological_points_and_writes_them_with_their_projections(
     assert_eq!(rows.len(), kept);
     assert!(kept > 0);
     for r in &rows {
-        assert!((50.0..=90.0).contains(&r[8]) && (50.0..=110.0).contains(&r[9]), "{r:?}");
-        assert!([40.0, 110.0].contains(&r[1]) && [30.0, 60.0].contains(&r[5]) && [0.5, 2.0].contains(&r[7]), "{r:?}");
-        assert!((r[10] - r[9] * 0.06).abs() < 1e-4 && (r[3] * 1333.22 - r[2]).abs() < 1e-2, "{r:?}");
+        assert!((50.0..=90.0).contains(&r[7]) && (50.0..=110.0).contains(&r[8]), "{r:?}");
+        assert!([40.0, 110.0].contains(&r[1]) && [30.0, 60.0].contains(&r[4]) && [0.5, 2.0].contains(&r[6]), "{r:?}");
+        // E_lv,max in mmHg/ml: the thesis's 1000 and 15000 dyn/cm⁵.
+        assert!([1000.0, 15000.0].iter().any(|e| (r[2] * 1333.22 - e).abs() < 1e-6), "{r:?}");
+        assert!((r[9] - r[8] * 0.06).abs() < 1e-4, "{r:?}");
     }
     for ext in ["png", "svg"] {
         let f = dir.join(format!("kept_projections.{ext}"));
@@ -64,9 +65,13 @@ fn space_refuses_bad_ranges_clearly() {
         (vec!["space", "--map-range", "90,50"], "--map-range `90,50`: needs finite MIN < MAX"),
         (vec!["space", "--co-range", "50"], "--co-range `50` is not MIN,MAX"),
         (vec!["space", "--grid", "1"], "at least 2 points per axis"),
-        (vec!["space", "--grid", "2", "--axis", "edv_ml=5,120"], "edv_ml = 5 ml"),
-        (vec!["space", "--axis", "heart=40,110"], "unknown axis `heart`; known: hr_bpm"),
-        (vec!["space", "--grid", "2", "--axis", "hr_bpm=40,300"], "hr_bpm = 300 bpm"),
+        (vec!["space", "--grid", "2", "--axis", "edv_ml=5,120"], "edv = 5 ml"),
+        (vec!["space", "--axis", "heart=40,110"], "unknown parameter `heart`; the estimation parameters are hr (bpm)"),
+        (vec!["space", "--grid", "2", "--axis", "hr_bpm=40,300"], "hr = 300 bpm"),
+        (vec!["space", "--grid", "2", "--axis", "hr=40,300"], "hr = 300 bpm"),
+        // Ω is in %: the old fraction is refused with the value to give.
+        (vec!["space", "--axis", "omega=0.3,0.6"], "Ω is given in % of the cycle"),
+        (vec!["space", "--axis", "elv_max=15,1"], "--axis elv_max `15,1`: needs finite MIN < MAX"),
         (vec!["space", "--plot"], "--plot needs --out FILE"),
     ] {
         let out = sphygmo(&args);
@@ -76,11 +81,46 @@ fn space_refuses_bad_ranges_clearly() {
     }
 }
 
+/// `--axis` takes the clinical names and units (elv_max in mmHg/ml, omega in %), the column names, and the old
+/// `elv_max_dyn_cm5` in dyn/cm⁵: the same range by each name screens the same points.
+#[test]
+fn space_axes_take_clinical_names_and_the_old_name_in_its_unit() {
+    let dir = temp_dir("space-axes");
+    let kept = |tag: &str, axes: &[&str]| -> String {
+        let csv = dir.join(format!("{tag}.csv"));
+        let mut args = vec!["space", "--grid", "2", "--out", csv.to_str().unwrap()];
+        for a in axes {
+            args.extend(["--axis", a]);
+        }
+        let out = sphygmo(&args);
+        assert!(out.status.success(), "{args:?}: {}", stderr(&out));
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(text.contains("elv_max_mmhg_ml") && text.contains("omega_percent"), "{text}");
+        std::fs::read_to_string(csv).unwrap()
+    };
+    let new = kept("new", &["elv_max=6,9", "omega=35,45", "hr=60,80"]);
+    let columns = kept("columns", &["elv_max_mmhg_ml=6,9", "omega_percent=35,45", "hr_bpm=60,80"]);
+    let old = kept("old", &["elv_max_dyn_cm5=7999.32,11998.98", "omega_percent=35,45", "hr_bpm=60,80"]);
+    assert_eq!(new, columns);
+    let rows = |csv: &str| -> Vec<Vec<f64>> {
+        csv.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect()
+    };
+    let (new, old) = (rows(&new), rows(&old));
+    assert!(!new.is_empty() && new.len() == old.len(), "{new:?} {old:?}");
+    for (a, b) in new.iter().zip(&old) {
+        assert!([6.0, 9.0].iter().any(|e| (a[2] - e).abs() < 1e-12), "elv_max in mmHg/ml: {a:?}");
+        assert!([35.0, 45.0].contains(&a[4]), "omega in %: {a:?}");
+        assert!((a[2] - b[2]).abs() < 1e-9 && a[4] == b[4] && (a[7] - b[7]).abs() < 1e-3, "{a:?} {b:?}");
+    }
+    std::fs::remove_dir_all(dir).ok();
+}
+
 #[test]
 fn help_names_the_units() {
     let out = sphygmo(&["space", "--help"]);
     let text = String::from_utf8_lossy(&out.stdout);
-    for unit in ["mmHg", "ml/s", "PRU", "dyn/cm⁵", "bpm", "% of the cycle"] {
+    for unit in ["mmHg", "ml/s", "PRU", "mmHg/ml", "bpm", "% of the cycle", "elv_max_dyn_cm5 with MIN,MAX in dyn/cm⁵"]
+    {
         assert!(text.contains(unit), "space --help lacks {unit}:\n{text}");
     }
     let out = sphygmo(&["lumped", "--help"]);

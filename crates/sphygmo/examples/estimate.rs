@@ -28,7 +28,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let library = Library::new(header, runs)?;
 
     // The "patient": the reduced model at a point between the grid's nodes.
-    let truth = [("hr", 80.0), ("elv_max", 5.0), ("omega", 0.42), ("cvp", 6.0), ("svr", 1.1)];
+    let truth = [("hr", 80.0), ("elv_max", 5.0), ("omega", 42.0), ("cvp", 6.0), ("svr", 1.1)];
     let mut patient = Simulation::builder(&network).friction(Friction::Poiseuille).wall(Wall::Elastic).reduced(80.0);
     let mut parameters = sphygmo::Parameters::nominal(&network);
     let mut edv_ml = 80.0;
@@ -59,7 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let result = estimate_from_pulse(&library, &pulse, dt, &request)?;
     println!("{:<10} {:>10} {:>10}  unit", "parameter", "true", "estimate");
-    let true_values = [80.0, 5.0, 80.0, 0.42, 6.0, 1.1];
+    let true_values = [80.0, 5.0, 80.0, 42.0, 6.0, 1.1];
     for (axis, truth) in Axis::ALL.iter().zip(true_values) {
         let estimate = axis.to_clinical(result.point.get(*axis));
         println!("{:<10} {truth:>10.3} {estimate:>10.3}  {}", axis.short_name(), axis.clinical_unit());

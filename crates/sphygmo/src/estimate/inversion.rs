@@ -169,7 +169,10 @@ pub enum EstimationError {
     FeatureCount { got: usize, expected: usize },
     #[error("every parameter is fixed: nothing to estimate")]
     NothingFree,
-    #[error("the fixed {axis} = {value} {unit} lies outside the library's range [{min}, {max}]", unit = axis.unit())]
+    #[error(
+        "the fixed {axis} = {} {unit} lies outside the library's range [{}, {}]",
+        axis.to_clinical(*.value), axis.to_clinical(*.min), axis.to_clinical(*.max), unit = axis.clinical_unit()
+    )]
     FixedOutOfRange { axis: Axis, value: f64, min: f64, max: f64 },
     #[error("{what} = {value} is invalid: {why}")]
     InvalidScaling { what: &'static str, value: f64, why: &'static str },
@@ -206,9 +209,10 @@ pub enum EstimationWarning {
     )]
     FeatureOutsideLibrary { feature: Feature, value: f64, min: f64, max: f64 },
     #[error(
-        "the estimated {axis} = {value:.4} {unit} lies on the bound of the space ({min}–{max} {unit}, within \
+        "the estimated {axis} = {:.4} {unit} lies on the bound of the space ({}–{} {unit}, within \
          {fraction:.0} % of its range): the best fit may lie outside the space",
-        unit = axis.unit(),
+        axis.to_clinical(*.value), axis.to_clinical(*.min), axis.to_clinical(*.max),
+        unit = axis.clinical_unit(),
         fraction = 100.0 * BOUND_FRACTION
     )]
     OnBound { axis: Axis, value: f64, min: f64, max: f64 },

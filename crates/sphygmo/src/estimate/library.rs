@@ -1112,6 +1112,6 @@ mod tests {
             &FeatureOptions::default(),
             LibraryPoint { index: 1, point: EstimationPoint { edv_ml: 5.0, ..point } },
         );
-        assert!(bad.failed().unwrap().contains("edv_ml = 5 ml"));
+        assert!(bad.failed().unwrap().contains("edv = 5 ml"));
     }
 }

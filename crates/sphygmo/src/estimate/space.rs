@@ -6,6 +6,13 @@
 //! Section 4.4's ranges: HR 40–110 bpm, E_lv,max 1000–15000 dyn/cm⁵, EDV 30–120 ml, Ω 30–60 %, CVP 0–30 mmHg,
 //! SVR 0.5–2.0 PRU ([`ParameterSpace::thesis`]).
 //!
+//! **Units at the edge.** The space, its points and a library's files keep these (the thesis's) units inside
+//! ([`Axis::unit`], [`Axis::name`]); everything a user types or reads is in the clinical units
+//! ([`Axis::clinical_unit`]: E_lv,max in mmHg/ml, Ω in % of the cycle) under the names [`Axis::short_name`]
+//! (`hr`, `elv_max`, `edv`, `omega`, `cvp`, `svr`) or [`Axis::column_name`] (`hr_bpm`, `elv_max_mmhg_ml`, `edv_ml`,
+//! `omega_percent`, `cvp_mmhg`, `svr_pru`); [`Axis::parse_user_value`] reads them (and the old `elv_max_dyn_cm5`,
+//! in dyn/cm⁵) and [`Axis::to_clinical`] writes them.
+//!
 //! **Mapping to the model** ([`model_parameters`]): HR, E_lv,max (converted to mmHg/ml), Ω and CVP (the constant
 //! venous pressure `pv` of the reduced circulation) set the parameters of those names; SVR sets
 //! `svr_scale` = SVR / the network's peripheral resistance (so it scales every terminal resistance and the leakage
@@ -44,7 +51,9 @@ impl Axis {
     /// Table 4.6's order, which is also the grid's (slowest first).
     pub const ALL: [Axis; 6] = [Axis::HeartRate, Axis::ElvMax, Axis::Edv, Axis::Omega, Axis::Cvp, Axis::Svr];
 
-    /// Column-style name with its unit.
+    /// The stored name, in the space's unit ([`Axis::unit`]): the key of the axis's range in a library's header
+    /// (`library.json`) and of [`EstimationPoint`]'s fields in its files. A file format, not what a user types or
+    /// reads: [`short_name`](Self::short_name) and [`column_name`](Self::column_name) are.
     pub fn name(self) -> &'static str {
         match self {
             Axis::HeartRate => "hr_bpm",
@@ -56,6 +65,7 @@ impl Axis {
         }
     }
 
+    /// The space's (internal) unit: the thesis's, E_lv,max in dyn/cm⁵ and Ω as a fraction of the cycle.
     pub fn unit(self) -> &'static str {
         match self {
             Axis::HeartRate => "bpm",
@@ -71,7 +81,9 @@ impl Axis {
         Axis::ALL.iter().position(|&a| a == self).expect("listed")
     }
 
-    /// The parameter's name where a user sets it (`simulate --reduced --set`, `estimate --fix`, Python keywords).
+    /// The parameter's name where a user gives it, in its [`clinical_unit`](Self::clinical_unit): `space --axis`,
+    /// `library build --axis`, `estimate --fix`, `selftest --fix`, `simulate --reduced --set` (edv, cvp, svr),
+    /// Python keywords.
     pub fn short_name(self) -> &'static str {
         match self {
             Axis::HeartRate => "hr",
@@ -83,10 +95,24 @@ impl Axis {
         }
     }
 
-    /// The unit a user gives the parameter in: the space's, except E_lv,max in mmHg/ml.
+    /// The column name of the parameter in its clinical unit (CSV and JSON headers, the Parquet table); accepted
+    /// wherever [`short_name`](Self::short_name) is.
+    pub fn column_name(self) -> &'static str {
+        match self {
+            Axis::HeartRate => "hr_bpm",
+            Axis::ElvMax => "elv_max_mmhg_ml",
+            Axis::Edv => "edv_ml",
+            Axis::Omega => "omega_percent",
+            Axis::Cvp => "cvp_mmhg",
+            Axis::Svr => "svr_pru",
+        }
+    }
+
+    /// The unit a user gives and reads the parameter in: bpm, mmHg/ml, ml, % of the cycle, mmHg, PRU.
     pub fn clinical_unit(self) -> &'static str {
         match self {
             Axis::ElvMax => "mmHg/ml",
+            Axis::Omega => "%",
             other => other.unit(),
         }
     }
@@ -96,28 +122,76 @@ impl Axis {
         Axis::ALL.iter().copied().find(|a| a.short_name() == name.trim())
     }
 
+    /// The axis a user's name means, and the unit its value is then in: a [`short_name`](Self::short_name) or a
+    /// [`column_name`](Self::column_name) (clinical unit), or the old name `elv_max_dyn_cm5` (kept as an alias,
+    /// value in dyn/cm⁵). `omega` is Ω in %, as `omega_percent` is.
+    pub fn from_user_name(name: &str) -> Option<(Axis, GivenUnit)> {
+        let name = name.trim();
+        if let Some(a) = Axis::ALL.iter().copied().find(|a| a.short_name() == name || a.column_name() == name) {
+            return Some((a, GivenUnit::Clinical));
+        }
+        (name == Axis::ElvMax.name()).then_some((Axis::ElvMax, GivenUnit::Space))
+    }
+
+    /// Every name [`from_user_name`](Self::from_user_name) takes, for error messages.
+    pub fn user_names() -> String {
+        let mut names: Vec<String> =
+            Axis::ALL.iter().map(|a| format!("{} ({})", a.short_name(), a.clinical_unit())).collect();
+        names.push(format!("or the column names {}", Axis::ALL.map(|a| a.column_name()).join(", ")));
+        names.push(format!("or the old {} (dyn/cm⁵)", Axis::ElvMax.name()));
+        names.join(", ")
+    }
+
+    /// A value a user gave under `name` ([`from_user_name`](Self::from_user_name)) as the axis and the value in the
+    /// space's unit. Refused: an unknown name, a non-finite value, and Ω below 1 % (Ω is given in %; a value below
+    /// 1 is the old fraction of the cycle, which would otherwise be read as a hundredth of what was meant).
+    pub fn parse_user_value(name: &str, value: f64) -> Result<(Axis, f64), SpaceError> {
+        let (axis, given) =
+            Axis::from_user_name(name).ok_or_else(|| SpaceError::UnknownName { name: name.trim().to_string() })?;
+        if !value.is_finite() {
+            return Err(SpaceError::NotFinite { axis, value });
+        }
+        if axis == Axis::Omega && value.abs() < 1.0 {
+            return Err(SpaceError::OmegaAsFraction { value });
+        }
+        Ok(match given {
+            GivenUnit::Clinical => (axis, axis.from_clinical(value)),
+            GivenUnit::Space => (axis, value),
+        })
+    }
+
     /// A value in the [`clinical_unit`](Self::clinical_unit) to the space's unit.
     pub fn from_clinical(self, v: f64) -> f64 {
-        if self == Axis::ElvMax {
-            crate::units::mmhg_per_ml_to_cgs(v)
-        } else {
-            v
+        match self {
+            Axis::ElvMax => crate::units::mmhg_per_ml_to_cgs(v),
+            Axis::Omega => v / 100.0,
+            _ => v,
         }
     }
 
     /// A value in the space's unit to the [`clinical_unit`](Self::clinical_unit).
     pub fn to_clinical(self, v: f64) -> f64 {
-        if self == Axis::ElvMax {
-            cgs_to_mmhg_per_ml(v)
-        } else {
-            v
+        match self {
+            Axis::ElvMax => cgs_to_mmhg_per_ml(v),
+            Axis::Omega => 100.0 * v,
+            _ => v,
         }
     }
 }
 
+/// The unit of a value given under one of an axis's names ([`Axis::from_user_name`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GivenUnit {
+    /// [`Axis::clinical_unit`].
+    Clinical,
+    /// [`Axis::unit`] (an old name kept as an alias).
+    Space,
+}
+
+/// The axis's [`short_name`](Axis::short_name), the name a user gives it by.
 impl fmt::Display for Axis {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
+        f.write_str(self.short_name())
     }
 }
 
@@ -138,6 +212,13 @@ impl EstimationPoint {
         self.to_array()[axis.index()]
     }
 
+    /// The point in clinical units, keyed by [`Axis::column_name`] (`elv_max_mmhg_ml`, `omega_percent`, ...), in
+    /// [`Axis::ALL`] order: what the CLI and Python print (the struct itself, in the space's units, is what a
+    /// library's files store).
+    pub fn clinical(&self) -> [(&'static str, f64); 6] {
+        Axis::ALL.map(|a| (a.column_name(), a.to_clinical(self.get(a))))
+    }
+
     /// The values in [`Axis::ALL`] order.
     pub fn to_array(&self) -> [f64; 6] {
         [self.hr_bpm, self.elv_max_dyn_cm5, self.edv_ml, self.omega, self.cvp_mmhg, self.svr_pru]
@@ -155,22 +236,35 @@ impl EstimationPoint {
     }
 }
 
-/// What is wrong with a space, a grid or a point.
+/// What is wrong with a space, a grid or a point. Values are said in the axes' clinical units.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum SpaceError {
-    #[error("the range of {axis} [{min}, {max}] {unit} is invalid: {why}", unit = axis.unit())]
+    #[error(
+        "the range of {axis} [{}, {}] {} is invalid: {why}",
+        axis.to_clinical(*.min), axis.to_clinical(*.max), axis.clinical_unit()
+    )]
     InvalidRange { axis: Axis, min: f64, max: f64, why: &'static str },
     #[error("a grid needs at least 2 points per axis (its endpoints) and at most 16, got {0}")]
     GridSize(usize),
-    #[error("{axis} = {value} {unit} cannot be run: {source}", unit = axis.unit())]
+    #[error("{axis} = {} {} cannot be run: {source}", axis.to_clinical(*.value), axis.clinical_unit())]
     Parameter { axis: Axis, value: f64, source: ParameterError },
-    #[error("{axis} = {value} {unit} cannot be run: {source}", unit = axis.unit())]
+    #[error("{axis} = {} {} cannot be run: {source}", axis.to_clinical(*.value), axis.clinical_unit())]
     Lumped { axis: Axis, value: f64, source: LumpedError },
-    #[error("edv_ml = {value} ml cannot be run: {source}")]
+    #[error("edv = {value} ml cannot be run: {source}")]
     Edv { value: f64, source: crate::simulation::ConfigError },
     #[error("the {what} range [{min}, {max}] is invalid: it needs finite bounds with min < max")]
     InvalidCriterion { what: &'static str, min: f64, max: f64 },
+    #[error("unknown parameter `{name}`; the estimation parameters are {}", Axis::user_names())]
+    UnknownName { name: String },
+    #[error("{axis} = {value}: not a number")]
+    NotFinite { axis: Axis, value: f64 },
+    #[error(
+        "omega = {value} %: Ω is given in % of the cycle (the thesis's range is 30–60 %), not as a fraction; \
+         for a fraction of {value} give {}",
+        100.0 * .value
+    )]
+    OmegaAsFraction { value: f64 },
 }
 
 /// The box the estimation searches: a range per axis.
@@ -504,9 +598,36 @@ mod tests {
         assert!((m.svr_scale * cgs_to_pru(net.peripheral_resistance_cgs()) - 1.2).abs() < 1e-12);
         assert_eq!(m.sigma_s_ml, base.sigma_s_ml);
         let e = model_parameters(&net, &base, &EstimationPoint { hr_bpm: 300.0, ..p }).unwrap_err().to_string();
-        assert!(e.contains("hr_bpm = 300 bpm") && e.contains("[20, 200]"), "{e}");
+        assert!(e.contains("hr = 300 bpm") && e.contains("[20, 200]"), "{e}");
         let e = model_parameters(&net, &base, &EstimationPoint { edv_ml: 10.0, ..p }).unwrap_err().to_string();
-        assert!(e.contains("edv_ml = 10 ml") && e.contains("zero-pressure volume"), "{e}");
+        assert!(e.contains("edv = 10 ml") && e.contains("zero-pressure volume"), "{e}");
+    }
+
+    /// The names a user types: the short and the column names in clinical units, the old `elv_max_dyn_cm5` in
+    /// dyn/cm⁵; Ω in %, a fraction refused with the hint; unknown names listed.
+    #[test]
+    fn user_names_take_clinical_units_and_the_old_name_its_own() {
+        let v = |name: &str, x: f64| Axis::parse_user_value(name, x);
+        assert_eq!(v("elv_max", 7.5).unwrap(), (Axis::ElvMax, crate::units::mmhg_per_ml_to_cgs(7.5)));
+        assert_eq!(v("elv_max_mmhg_ml", 7.5).unwrap(), v("elv_max", 7.5).unwrap());
+        assert_eq!(v("elv_max_dyn_cm5", 10000.0).unwrap(), (Axis::ElvMax, 10000.0));
+        assert_eq!(v(" omega ", 45.0).unwrap(), (Axis::Omega, 0.45));
+        assert_eq!(v("omega_percent", 45.0).unwrap(), (Axis::Omega, 0.45));
+        assert_eq!(v("hr_bpm", 72.0).unwrap(), (Axis::HeartRate, 72.0));
+        assert_eq!(v("svr", 1.2).unwrap(), (Axis::Svr, 1.2));
+        let e = v("omega", 0.45).unwrap_err().to_string();
+        assert!(e.contains("Ω is given in %") && e.contains("give 45"), "{e}");
+        let e = v("heart_rate", 72.0).unwrap_err().to_string();
+        assert!(e.contains("unknown parameter `heart_rate`") && e.contains("elv_max (mmHg/ml)"), "{e}");
+        assert!(e.contains("omega (%)") && e.contains("elv_max_dyn_cm5 (dyn/cm⁵)"), "{e}");
+        assert!(v("cvp", f64::NAN).is_err());
+        for a in Axis::ALL {
+            assert!((a.from_clinical(a.to_clinical(0.4)) - 0.4).abs() < 1e-15, "{a}");
+            assert_eq!(Axis::from_user_name(a.short_name()), Some((a, GivenUnit::Clinical)));
+            assert_eq!(Axis::from_user_name(a.column_name()), Some((a, GivenUnit::Clinical)));
+        }
+        assert_eq!(Axis::Omega.to_clinical(0.3), 30.0);
+        assert_eq!(Axis::Omega.clinical_unit(), "%");
     }
 
     #[test]
@@ -514,15 +635,20 @@ mod tests {
         let mut r = [(40.0, 110.0), (1000.0, 15000.0), (30.0, 120.0), (0.3, 0.6), (0.0, 30.0), (0.5, 2.0)];
         r[2] = (120.0, 30.0);
         let e = ParameterSpace::new(r).unwrap_err().to_string();
-        assert!(e.contains("edv_ml") && e.contains("[120, 30]"), "{e}");
+        assert!(e.contains("the range of edv [120, 30] ml"), "{e}");
+        r[2] = (30.0, 120.0);
+        r[1] = (15000.0, 1000.0);
+        let e = ParameterSpace::new(r).unwrap_err().to_string();
+        assert!(e.contains("elv_max [11.25") && e.contains("mmHg/ml"), "in mmHg/ml: {e}");
         assert!(ParameterSpace::thesis().grid(1).unwrap_err().to_string().contains("at least 2"));
         assert!(ScreeningCriteria::new((90.0, 50.0), (50.0, 110.0)).is_err());
         let net = standard_case();
         let base = Parameters::nominal(&net);
+        r[1] = (1000.0, 15000.0);
         r[2] = (5.0, 120.0);
         let g = ParameterSpace::new(r).unwrap().grid(2).unwrap();
         let e = screen(&net, &base, &g, ScreeningCriteria::default(), &LumpedOptions::default(), &|| {});
-        assert!(e.unwrap_err().to_string().contains("edv_ml = 5 ml"));
+        assert!(e.unwrap_err().to_string().contains("edv = 5 ml"));
     }
 
     /// Each kept point really is physiological, the screening is the same whatever the thread count, and the
