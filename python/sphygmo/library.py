@@ -88,8 +88,8 @@ class Library:
         over the thesis's ranges, or ``axes={"hr": (min, max), "elv_max": ..., "edv": ..., "omega": ..., "cvp":
         ..., "svr": ...}`` in clinical units (bpm, mmHg/ml, ml, % of the cycle, mmHg, PRU), as ``sphygmo space
         --axis`` takes them (the column names ``hr_bpm``, ``elv_max_mmhg_ml``, ``edv_ml``, ``omega_percent``,
-        ``cvp_mmhg``, ``svr_pru`` too, and the old ``elv_max_dyn_cm5`` in dyn/cm⁵); the screening keeps points whose lumped MAP
-        lies in ``map_range`` (mmHg) and cardiac output in ``co_range`` (ml/s). Physics: ``friction``
+        ``cvp_mmhg``, ``svr_pru`` too, and the old ``elv_max_dyn_cm5`` in dyn/cm⁵); the screening keeps points
+        whose lumped MAP lies in ``map_range`` (mmHg) and cardiac output in ``co_range`` (ml/s). Physics: ``friction``
         (``"poiseuille"``/``"zielke"``), ``wall`` (``"elastic"``/``"viscoelastic"``), ``tolerance`` (the steady
         state, a fraction of pulse pressure), ``beats`` (most per run), ``cfl``. ``limit``: run at most that many of
         the points not yet run (a later build runs the rest). ``shard=(K, N)``: only shard K of N (1-based) into

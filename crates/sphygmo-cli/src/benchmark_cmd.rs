@@ -614,13 +614,13 @@ fn boileau(args: BoileauArgs) -> Result<ExitCode> {
              et al. 2015 Tables IV, VI, VIII; sources in crates/sphygmo/data/boileau2015.toml)"
         );
         println!(
-            "{:<5} {:<15} {:<7} {:>9} {:>10} {:>10}  ok",
-            "case", "site", "measure", "FV here", "published", "deviation"
+            "{:<5} {:<15} {:<7} {:>9} {:>11} {:>13}  ok",
+            "case", "site", "measure", "FV here %", "published %", "deviation pts"
         );
         for r in &checked {
             let p = r.fv_published.unwrap_or(f64::NAN);
             println!(
-                "{:<5} {:<15} {:<7} {:>9.4} {:>10.2} {:>+10.4}  {}",
+                "{:<5} {:<15} {:<7} {:>9.4} {:>11.2} {:>+13.4}  {}",
                 r.case,
                 r.site,
                 r.measure,
