@@ -1,4 +1,4 @@
-//! `sphygmo compare DIR_A DIR_B`: two runs of `simulate --out` side by side (issue #17): cardiac output, stroke
+//! `sphygmo compare --run DIR_A --run DIR_B` (or `compare DIR_A DIR_B`): two runs of `simulate --out` side by side (issue #17): cardiac output, stroke
 //! volume, ejection fraction, heart rate, LV volumes, every common site's systolic, diastolic, mean and pulse
 //! pressure (mmHg) and mean flow (ml/s), and the waveform markers (PWV, amplification, reverse flow), each with
 //! B − A and (B − A)/A; optionally overlay plots of each common site's pressure and flow.
@@ -17,16 +17,31 @@ use std::process::ExitCode;
 
 #[derive(Args)]
 pub struct CompareArgs {
-    /// The first run's folder (`simulate --out A`): the baseline.
-    pub a: PathBuf,
-    /// The second run's folder (`simulate --out B`).
-    pub b: PathBuf,
+    /// A run's folder (`simulate --out DIR`), given twice: `--run A --run B`, A the baseline.
+    #[arg(long = "run", value_name = "DIR", conflicts_with = "dirs")]
+    pub run: Vec<PathBuf>,
+    /// The two runs' folders as positional arguments, A then B (the older spelling, kept as an alias).
+    #[arg(value_name = "DIR", num_args = 0..=2)]
+    pub dirs: Vec<PathBuf>,
     /// Print JSON: {"a", "b", "rows": [{quantity, unit, a, b, difference, relative}]}.
     #[arg(long)]
     pub json: bool,
     /// Write overlay plots (PNG and SVG) of each common site's pressure and flow, A against B, into this folder.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+}
+
+impl CompareArgs {
+    /// The two runs, A then B, by either spelling.
+    fn runs(&self) -> Result<(&Path, &Path)> {
+        let given = if self.run.is_empty() { &self.dirs } else { &self.run };
+        match given.as_slice() {
+            [a, b] => Ok((a.as_path(), b.as_path())),
+            other => {
+                bail!("compare needs two runs' folders, `--run A --run B` (or `compare A B`); got {}", other.len())
+            }
+        }
+    }
 }
 
 /// One compared quantity.
@@ -117,21 +132,22 @@ fn rows(a: &Value, b: &Value) -> Vec<Row> {
 }
 
 pub fn run(args: CompareArgs) -> Result<ExitCode> {
-    let (a, b) = (read_summary(&args.a)?, read_summary(&args.b)?);
+    let (dir_a, dir_b) = args.runs()?;
+    let (a, b) = (read_summary(dir_a)?, read_summary(dir_b)?);
     let rows = rows(&a, &b);
     if rows.is_empty() {
-        bail!("{} and {}: no quantity in common to compare", args.a.display(), args.b.display());
+        bail!("{} and {}: no quantity in common to compare", dir_a.display(), dir_b.display());
     }
     let mut o = String::new();
     if args.json {
         let doc = serde_json::json!({
-            "a": args.a.display().to_string(),
-            "b": args.b.display().to_string(),
+            "a": dir_a.display().to_string(),
+            "b": dir_b.display().to_string(),
             "rows": rows,
         });
         let _ = writeln!(o, "{}", serde_json::to_string_pretty(&doc)?);
     } else {
-        let _ = writeln!(o, "A = {}, B = {}", args.a.display(), args.b.display());
+        let _ = writeln!(o, "A = {}, B = {}", dir_a.display(), dir_b.display());
         let _ =
             writeln!(o, "{:<40} {:>6} {:>11} {:>11} {:>11} {:>9}", "quantity", "unit", "A", "B", "B - A", "B/A - 1");
         for r in &rows {
@@ -144,7 +160,7 @@ pub fn run(args: CompareArgs) -> Result<ExitCode> {
         }
     }
     if let Some(dir) = &args.plot {
-        let written = overlay_plots(&args.a, &args.b, &a, dir)?;
+        let written = overlay_plots(dir_a, dir_b, &a, dir)?;
         if !args.json {
             let _ = writeln!(o, "wrote {} plot files into {}", written, dir.display());
         }

@@ -79,9 +79,10 @@ enum Command {
     /// The estimation's self-test (Section 4.5.4): the thesis's 19 cases or N random physiological points,
     /// simulated, estimated, and scored as |estimated − true| / range against the thesis's Tables 4.12–4.14.
     Selftest(selftest_cmd::SelftestArgs),
-    /// Two runs of `simulate --out` side by side: CO (L/min), SV (ml), EF, HR (bpm), LV volumes (ml), every common
-    /// site's pressures (mmHg) and mean flow (ml/s), PWV (m/s) and the waveform markers, with B − A and the
-    /// relative difference; `--plot DIR` overlays each site's pressure and flow; `--json`.
+    /// Two runs of `simulate --out` side by side (`--run A --run B`, or `compare A B`): CO (L/min), SV (ml), EF, HR
+    /// (bpm), LV volumes (ml), every common site's pressures (mmHg) and mean flow (ml/s), PWV (m/s) and the waveform
+    /// markers, with B − A and the relative difference; `--plot DIR` overlays each site's pressure and flow;
+    /// `--json`.
     Compare(compare_cmd::CompareArgs),
 }
 

@@ -414,4 +414,13 @@ fn compare_puts_two_runs_side_by_side() {
     // A folder that is not a run is refused, by name.
     let out = sphygmo(&["compare", a.to_str().unwrap(), plots.to_str().unwrap()]);
     assert!(!out.status.success() && stderr(&out).contains("summary.json"), "{}", stderr(&out));
+    // `--run A --run B`, the flag spelling of the positional pair: the same table; one run, or both, refused.
+    let (pa, pb) = (a.to_str().unwrap(), b.to_str().unwrap());
+    let flags = sphygmo(&["compare", "--run", pa, "--run", pb]);
+    assert!(flags.status.success(), "{}", stderr(&flags));
+    assert_eq!(stdout(&flags), stdout(&sphygmo(&["compare", pa, pb])));
+    let out = sphygmo(&["compare", "--run", pa]);
+    assert!(out.status.code() == Some(1) && stderr(&out).contains("needs two runs' folders"), "{}", stderr(&out));
+    let out = sphygmo(&["compare", "--run", pa, pb]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
 }
