@@ -195,7 +195,8 @@ impl fmt::Display for Axis {
     }
 }
 
-/// A point of the space, in the units of Section 4.4.
+/// A point of the space, in the units of Section 4.4 (the space's; [`EstimationPoint::clinical`] for a user). Its
+/// field names are those a library's files store.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EstimationPoint {
     pub hr_bpm: f64,
@@ -371,8 +372,9 @@ impl Grid {
     }
 }
 
-/// Set one estimation parameter (Table 4.6) on `params`, in the axis's unit: HR (bpm), E_lv,max (dyn/cm⁵, set in
-/// mmHg/ml), Ω, CVP (mmHg: the `pv` slot, the reduced model's constant venous pressure), SVR (PRU, absolute:
+/// Set one estimation parameter (Table 4.6) on `params`, in the space's unit ([`Axis::unit`]; a user's value goes
+/// through [`Axis::parse_user_value`] first): HR (bpm), E_lv,max (dyn/cm⁵, set in mmHg/ml), Ω (a fraction of the
+/// cycle, set as the `omega` parameter takes it), CVP (mmHg: the `pv` slot, the reduced model's constant venous pressure), SVR (PRU, absolute:
 /// `svr_scale` = SVR / the network's peripheral resistance). EDV is not a model parameter but the reduced
 /// circulation's: it is stored in `edv_ml`, and checked by [`crate::simulation::check_edv`] once every parameter is
 /// set (it must exceed the ventricle's zero-pressure volume). This is the one mapping from the estimation's
