@@ -40,7 +40,7 @@ def record(standard_py, tmp_path_factory):
 
 def test_features_equal_the_clis(record, sphygmo_bin):
     path, time, cols = record
-    cli = json.loads(run_cli(sphygmo_bin, "analyze", "features", str(path), "--column", "radial", "--format", "json").stdout)
+    cli = json.loads(run_cli(sphygmo_bin, "analyze", "features", "--waveform", str(path), "--column", "radial", "--format", "json").stdout)
     py = analysis.features(cols["radial_pressure_mmhg"], time=time)
     assert py["mean"] == cli["mean"]
     assert "inflection_time_s" in py["mean"] and "augmentation_index" in py["mean"]

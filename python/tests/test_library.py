@@ -86,7 +86,7 @@ def test_a_dask_build_resumes_where_it_stopped(serial, client, tmp_path):
 
 
 def test_the_cli_reads_a_library_built_from_python(serial, sphygmo_bin):
-    shown = run_cli(sphygmo_bin, "library", "show", str(serial)).stdout
+    shown = run_cli(sphygmo_bin, "library", "show", "--library", str(serial)).stdout
     assert "library of 6 points" in shown and "6 converged" in shown and "0 missing" in shown
     lib = sphygmo.Library.open(serial)
     assert lib.sites == sphygmo.Network.standard().sites
