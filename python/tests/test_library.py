@@ -19,10 +19,10 @@ pytestmark = pytest.mark.slow
 SMALL = dict(
     grid=2,
     axes={
-        "hr_bpm": (65, 75),
-        "elv_max_dyn_cm5": (9000, 11000),
-        "edv_ml": (110, 120),
-        "omega_percent": (33, 37),
+        "hr": (65, 75),
+        "elv_max": (9000 / 1333.22, 11000 / 1333.22),
+        "edv": (110, 120),
+        "omega": (33, 37),
         "cvp_mmhg": (4, 6),
         "svr_pru": (0.9, 1.1),
     },
@@ -86,7 +86,7 @@ def test_a_dask_build_resumes_where_it_stopped(serial, client, tmp_path):
 
 
 def test_the_cli_reads_a_library_built_from_python(serial, sphygmo_bin):
-    shown = run_cli(sphygmo_bin, "library", "show", str(serial)).stdout
+    shown = run_cli(sphygmo_bin, "library", "show", "--library", str(serial)).stdout
     assert "library of 6 points" in shown and "6 converged" in shown and "0 missing" in shown
     lib = sphygmo.Library.open(serial)
     assert lib.sites == sphygmo.Network.standard().sites

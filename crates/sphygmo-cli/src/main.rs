@@ -6,6 +6,7 @@ mod bench_cmd;
 mod benchmark_cmd;
 mod compare_cmd;
 mod estimate_cmd;
+mod file_args;
 mod import_cmd;
 mod library_cmd;
 mod lumped_cmd;
@@ -65,7 +66,7 @@ enum Command {
     /// optionally on in time with resistance steps and the baroreflex; pressures in mmHg, flows in ml/s and L/min,
     /// resistance in PRU.
     Lumped(lumped_cmd::LumpedArgs),
-    /// The physiological parameter space (Section 4.4): a grid over HR (bpm), Elv,max (dyn/cm⁵), EDV (ml), Ω (%),
+    /// The physiological parameter space (Section 4.4): a grid over HR (bpm), Elv,max (mmHg/ml), EDV (ml), Ω (%),
     /// CVP (mmHg) and SVR (PRU), each point run in the reduced lumped model, the points with physiological MAP
     /// (mmHg) and CO (ml/s) kept.
     Space(space_cmd::SpaceArgs),
@@ -83,9 +84,10 @@ enum Command {
     /// change of eight site waveforms by (4.2.2) (in %), ranked beside the thesis's Table 4.2 with Spearman's ρ;
     /// `--json`, `--out DIR` (CSV and bar charts).
     Screen(screen_cmd::ScreenArgs),
-    /// Two runs of `simulate --out` side by side: CO (L/min), SV (ml), EF, HR (bpm), LV volumes (ml), every common
-    /// site's pressures (mmHg) and mean flow (ml/s), PWV (m/s) and the waveform markers, with B − A and the
-    /// relative difference; `--plot DIR` overlays each site's pressure and flow; `--json`.
+    /// Two runs of `simulate --out` side by side (`--run A --run B`, or `compare A B`): CO (L/min), SV (ml), EF, HR
+    /// (bpm), LV volumes (ml), every common site's pressures (mmHg) and mean flow (ml/s), PWV (m/s) and the waveform
+    /// markers, with B − A and the relative difference; `--plot DIR` overlays each site's pressure and flow;
+    /// `--json`.
     Compare(compare_cmd::CompareArgs),
 }
 
