@@ -88,6 +88,9 @@ pub struct RunResult {
     pub beats: usize,
     /// RMS change of the root pressure between the last two beats, as a fraction of pulse pressure.
     pub last_change: f64,
+    /// Every beat's change from the one before it, in order (∞ for the first, which has nothing to compare with):
+    /// how the run converged; the last is `last_change`.
+    pub beat_changes: Vec<f64>,
     pub steps: u64,
     pub nodes: usize,
     /// Total blood volume at the end minus at the start (ml).
@@ -912,8 +915,10 @@ impl Solver {
         if self.split.is_some() {
             self.pair = super::pair::Pair::new();
         }
-        let mut beats = Beats { solver: self, recorder: &mut recorder, reflex: reflex.as_mut(), observer };
+        let mut beats =
+            Beats { solver: self, recorder: &mut recorder, reflex: reflex.as_mut(), observer, changes: Vec::new() };
         let outcome = steady_state::run_to_steady_state(&mut beats, &criterion);
+        let beat_changes = std::mem::take(&mut beats.changes);
         self.pair = None;
         let outcome = outcome?;
         let result = RunResult {
@@ -921,6 +926,7 @@ impl Solver {
             converged: outcome.converged,
             beats: outcome.beats,
             last_change: outcome.last_change,
+            beat_changes,
             steps: self.steps,
             nodes: self.model.node_count(),
             volume_drift_ml: self.blood_volume() - v_start,
@@ -940,6 +946,8 @@ struct Beats<'a> {
     recorder: &'a mut Recorder,
     reflex: Option<&'a mut Baroreflex>,
     observer: &'a mut dyn BeatObserver,
+    /// Every beat's change, as the driver reported it.
+    changes: Vec<f64>,
 }
 
 impl PeriodicSystem for Beats<'_> {
@@ -955,6 +963,7 @@ impl PeriodicSystem for Beats<'_> {
 
     fn beat_finished(&mut self, beat: usize, change: f64) -> Result<(), SolverError> {
         let t = self.solver.state.t;
+        self.changes.push(change);
         self.observer.beat_finished(beat, change, t);
         if let Some(reflex) = self.reflex.as_deref_mut() {
             let mean = self.recorder.baroreceptor_mean().expect("a baroreflex comes with its probe");

@@ -45,6 +45,9 @@ pub struct Recording {
     pub lv_volume_ml: Vec<f64>,
     pub aortic_valve_flow_ml_s: Vec<f64>,
     pub venous_pressure_mmhg: Vec<f64>,
+    /// Flow through the mitral valve into the left ventricle (ml/s), its filling (2.3.19); zero in the reduced
+    /// model (filled at the beat's start) and without a ventricle.
+    pub mitral_flow_ml_s: Vec<f64>,
 }
 
 impl Recording {
@@ -70,6 +73,7 @@ impl Recording {
             lv_volume_ml: Vec::new(),
             aortic_valve_flow_ml_s: Vec::new(),
             venous_pressure_mmhg: Vec::new(),
+            mitral_flow_ml_s: Vec::new(),
         }
     }
 
@@ -84,6 +88,7 @@ impl Recording {
         self.lv_volume_ml.clear();
         self.aortic_valve_flow_ml_s.clear();
         self.venous_pressure_mmhg.clear();
+        self.mitral_flow_ml_s.clear();
     }
 
     /// Append the sample at `time`, interpolated with weight `w` between two snapshots (see
@@ -101,6 +106,7 @@ impl Recording {
         self.lv_volume_ml.push(v(3 * n + 1));
         self.aortic_valve_flow_ml_s.push(v(3 * n + 2));
         self.venous_pressure_mmhg.push(v(3 * n + 3));
+        self.mitral_flow_ml_s.push(v(3 * n + 4));
     }
 }
 
@@ -151,7 +157,7 @@ impl Recorder {
     }
 
     /// Everything recorded at one instant, in recording order: per probe pressure (mmHg), velocity (cm/s) and flow
-    /// (ml/s), then LV pressure, LV volume, valve flow and venous pressure.
+    /// (ml/s), then LV pressure, LV volume, valve flow, venous pressure and mitral flow.
     fn snapshot(probes: &[Probe], solver: &Solver, out: &mut Vec<f64>) {
         out.clear();
         for probe in probes {
@@ -164,6 +170,7 @@ impl Recorder {
             lv.volume,
             lv.valve_flow,
             dyn_cm2_to_mmhg(solver.venous_pressure()),
+            lv.mitral_flow,
         ]);
     }
 

@@ -246,6 +246,26 @@ fn standard_case_is_physiological_and_conserves_blood() {
 }
 
 #[test]
+fn the_recording_has_the_mitral_filling_and_the_run_every_beats_change() {
+    let StandardRun { result: r, .. } = standard_steady_state();
+    let rec = &r.recording;
+    let dt = rec.time_s[1] - rec.time_s[0];
+    // Over a steady beat the ventricle takes in through the mitral valve what it ejects through the aortic one.
+    let filled: f64 = rec.mitral_flow_ml_s.iter().sum::<f64>() * dt;
+    let ejected: f64 = rec.aortic_valve_flow_ml_s.iter().sum::<f64>() * dt;
+    assert!(filled > 30.0, "mitral filling {filled:.1} ml a beat");
+    assert!((filled - ejected).abs() < 0.02 * ejected, "filled {filled:.2} ml, ejected {ejected:.2} ml");
+    // The two valves are never open together.
+    let both = rec.mitral_flow_ml_s.iter().zip(&rec.aortic_valve_flow_ml_s).filter(|(m, a)| **m > 1.0 && **a > 1.0);
+    assert_eq!(both.count(), 0);
+    // One change per beat, the first with nothing to compare with, the last the run's.
+    assert_eq!(r.beat_changes.len(), r.beats);
+    assert!(r.beat_changes[0].is_infinite());
+    assert_eq!(*r.beat_changes.last().unwrap(), r.last_change);
+    assert!(r.beat_changes[1..].iter().all(|c| c.is_finite() && *c >= 0.0));
+}
+
+#[test]
 fn aortic_valve_closes_once_per_beat_with_a_dicrotic_notch() {
     let net = standard_case();
     let mut sim = standard_simulation(SolverOptions { min_beats: 4, max_beats: 4, ..Default::default() });
