@@ -12,6 +12,7 @@ mod lumped_cmd;
 mod network_cmd;
 mod output;
 mod plot;
+mod report;
 mod selftest_cmd;
 mod simulate_cmd;
 mod space_cmd;

@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 
 /// Atomic writes (a temporary sibling, then a rename): one implementation, the library folder's.
-pub use sphygmo_store::atomic::{commit, ensure_dir, temp_sibling, write_atomic};
+pub use sphygmo_store::atomic::{ensure_dir, write_atomic};
 
 /// Check, before any work, that `path` can take one output file: not a folder, not one of `inputs`, its folder
 /// existing (or creatable).

@@ -2,7 +2,7 @@
 
 use crate::network_cmd::NetworkArg;
 use crate::output::{column_prefix, command_line, unique_prefixes, InputRecord, OutputSet};
-use crate::plot::{line_plot, Panel, Series};
+use crate::plot::{line_grid, line_plot, Panel, Series};
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -66,9 +66,15 @@ pub struct SimulateArgs {
     /// Write waveforms.csv (time s; pressure mmHg, velocity cm/s, flow ml/s per site) and summary.json here.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Also write PNG and SVG plots of pressure and flow at the sites and of the left ventricle (needs --out).
+    /// Also write PNG and SVG plots (needs --out): pressure, flow and velocity at the sites, pressure along the main
+    /// path, the left ventricle (pressure, volume, aortic and mitral valve flow), its pressure-volume loop, and the
+    /// beat-to-beat convergence.
     #[arg(long)]
     pub plot: bool,
+    /// Also write report.html (needs --out; draws the plots too): one self-contained page with the summary table,
+    /// the plots inline as SVG, the run's parameters and the network's name and SHA-256.
+    #[arg(long)]
+    pub report: bool,
     /// Accept a run that has not reached its periodic steady state within --beats: its summary and files are
     /// written, marked `converged: false`, and the exit code is 0. Without it such a run writes nothing and exits
     /// with code 3.
@@ -295,6 +301,9 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode> {
     if args.plot && args.out.is_none() {
         bail!("--plot needs --out DIR to write the plots into");
     }
+    if args.report && args.out.is_none() {
+        bail!("--report needs --out DIR to write report.html into");
+    }
     let (params, edv) = reduced_parameters_from(&net, &args.set, args.reduced, args.physics.preset.preset())?;
     let probes = site_probes(&net, &args.probes)?;
     unique_prefixes(probes.iter().map(|p| p.name.as_str()))?;
@@ -350,8 +359,11 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode> {
     print!("{}", human_summary(&net, &result, &hemo, wall));
     // Calibration stated as calibration: the embedded standard case's values are tuned (issue #14).
     let preset = args.physics.preset.preset();
+    // What is printed beside the table, kept for the report.
+    let mut report_notes = Vec::new();
     if args.network.network.is_none() || preset != Preset::Calibrated {
         println!("{}", preset.describe());
+        report_notes.push(preset.describe().to_string());
     }
     let delays = path_delays(&net, &path, &path_traces, &result.recording.time_s);
     if let Some(PathDelay {
@@ -361,7 +373,7 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode> {
         distance_cm: distance,
     }) = delays.last()
     {
-        println!(
+        let line = format!(
             "foot-to-foot delay root → segment {seg} ({distance:.1} cm): {:.1} ms; linear theory ∫dx/c0 {:.1} ms \
              (pulse wave velocity {:.2} m/s, mean c0 {:.2} m/s)",
             1e3 * measured,
@@ -369,11 +381,14 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode> {
             distance / measured / 100.0,
             distance / predicted / 100.0
         );
+        println!("{line}");
+        report_notes.push(line);
     }
     let (marker_lines, markers) = waveform_markers(&net, &result.recording, &hemo);
-    for line in marker_lines {
+    for line in &marker_lines {
         println!("{line}");
     }
+    report_notes.extend(marker_lines);
     if !result.converged && !args.allow_unconverged {
         report_not_converged(&result, args.tolerance);
         return Ok(ExitCode::from(EXIT_NOT_CONVERGED));
@@ -386,10 +401,26 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode> {
         value["waveform_markers"] = serde_json::Value::Object(markers);
         let json = serde_json::to_string_pretty(&value)?;
         set.write("summary.json", (json + "\n").as_bytes())?;
-        if args.plot {
+        if args.plot || args.report {
             let dir = set.staging_dir().to_path_buf();
-            let written = write_plots(&dir, &net, &result, &path_traces, &parameters)?;
-            set.staged_plot(&written);
+            let plots = write_plots(&dir, &net, &result, &path_traces, &parameters, args.tolerance)?;
+            for (_, files) in &plots {
+                set.staged_plot(files);
+            }
+            if args.report {
+                let network = InputRecord::network(args.network.network.as_deref())?;
+                let settings = report_settings(&args, &physics);
+                let html = crate::report::run_report(&crate::report::RunReport {
+                    network: net.description(),
+                    network_input: &network,
+                    command: &command_line(),
+                    summary: &summary,
+                    notes: &report_notes,
+                    settings: &settings,
+                    plots: &plots,
+                })?;
+                set.write(crate::report::REPORT, html.as_bytes())?;
+            }
         }
     }
     if let Some(set) = out {
@@ -425,6 +456,35 @@ pub fn flag_error(e: &ConfigError) -> String {
     }
 }
 
+/// The model's settings for the report, in the words of the command line.
+fn report_settings(args: &SimulateArgs, physics: &SolverOptions) -> Vec<(String, String)> {
+    let memory = match physics.memory {
+        MemoryKind::Recursive => "recursive sums of exponentials".to_string(),
+        MemoryKind::Direct { window_s, stride } => format!("direct history sums, window {window_s} s, stride {stride}"),
+    };
+    let circulation = if args.reduced { "reduced (Section 4.3): no venous-pulmonary loop" } else { "closed" };
+    let baroreflex = match (args.baroreflex, args.set_point) {
+        (false, _) => "off".to_string(),
+        (true, p) => format!("on, set point {} mmHg", p.unwrap_or(DEFAULT_SET_POINT_MMHG)),
+    };
+    [
+        ("friction", format!("{:?}", physics.friction)),
+        ("wall", format!("{:?}", physics.wall)),
+        ("creep reference", format!("{:?}", physics.creep_reference)),
+        ("memory terms", memory),
+        ("preset", format!("{:?}", args.physics.preset.preset())),
+        ("circulation", circulation.to_string()),
+        ("baroreflex", baroreflex),
+        ("time step", format!("{} of the Courant limit", args.cfl)),
+        ("steady-state tolerance", format!("{} % of pulse pressure (RMS beat-to-beat change)", 100.0 * args.tolerance)),
+        ("most beats", args.beats.to_string()),
+        ("threads", args.threads.to_string()),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v))
+    .collect()
+}
+
 /// Report a run that did not reach its steady state: nothing is written, the exit code says so.
 fn report_not_converged(r: &RunResult, tolerance: f64) {
     eprintln!(
@@ -437,35 +497,49 @@ fn report_not_converged(r: &RunResult, tolerance: f64) {
     );
 }
 
-/// Draw the run's plots into `dir`; returns the files written.
+/// Draw the run's plots into `dir`; returns each plot's caption (what it shows, for the report) and its files.
 fn write_plots(
     dir: &std::path::Path,
     net: &Network,
     r: &RunResult,
     path_traces: &[sphygmo::solver::Trace],
     parameters: &Parameters,
-) -> Result<Vec<PathBuf>> {
+    tolerance: f64,
+) -> Result<Vec<(String, [PathBuf; 2])>> {
     let rec = &r.recording;
     let t = &rec.time_s;
     let mut written = Vec::new();
-    let per_site = |f: &dyn Fn(&sphygmo::solver::Trace) -> Vec<f64>| -> Vec<Series> {
-        rec.traces.iter().map(|tr| Series::line(tr.name.clone(), t.clone(), f(tr))).collect()
-    };
-    let files = line_plot(
+    // One row per site: pressure, flow and velocity, each on its own scale, the site in the same colour throughout.
+    let mut cells = Vec::new();
+    for (k, tr) in rec.traces.iter().enumerate() {
+        for (what, label, y) in [
+            ("pressure", "pressure (mmHg)", &tr.pressure_mmhg),
+            ("flow", "flow (ml/s)", &tr.flow_ml_s),
+            ("velocity", "velocity (cm/s)", &tr.velocity_cm_s),
+        ] {
+            let series = Series::line(tr.name.clone(), t.clone(), y.clone()).colored(k);
+            cells.push(Panel::new(label, vec![series]).captioned(format!("{}: {what}", tr.name)));
+        }
+    }
+    let files = line_grid(
         &dir.join("sites"),
-        &format!("{}: pressure and flow at the sites (cf. thesis Figure 3.5)", net.description().name),
+        &format!("{}: pressure, flow and velocity at the sites (cf. thesis Figure 3.5)", net.description().name),
         "time in the beat (s)",
-        &[
-            Panel::new("pressure (mmHg)", per_site(&|tr| tr.pressure_mmhg.clone())),
-            Panel::new("flow (ml/s)", per_site(&|tr| tr.flow_ml_s.clone())),
-        ],
+        &cells,
+        3,
     )?;
-    written.extend(files);
-    let distances = net.path_distances(&net.main_path());
+    written.push(("Pressure, flow and velocity over the beat at each site, each on its own scale.".into(), files));
+    let main_path = net.main_path();
+    let distances = net.path_distances(&main_path);
     let along: Vec<Series> = path_traces
         .iter()
+        .zip(&main_path)
         .zip(&distances)
-        .map(|(tr, (x, _))| Series::line(format!("{} ({x:.0} cm)", tr.name), t.clone(), tr.pressure_mmhg.clone()))
+        .map(|((tr, &s), (x, _))| {
+            let seg = &net.segments()[s];
+            let name = if seg.name.trim().is_empty() { format!("segment {}", seg.id) } else { seg.name.clone() };
+            Series::line(format!("{name} ({x:.0} cm)"), t.clone(), tr.pressure_mmhg.clone())
+        })
         .collect();
     let files = line_plot(
         &dir.join("main_path_pressure"),
@@ -473,11 +547,18 @@ fn write_plots(
         "time in the beat (s)",
         &[Panel::new("pressure (mmHg)", along)],
     )?;
-    written.extend(files);
+    written.push((
+        "Pressure at the proximal end of each segment of the main path, by its distance from the aortic root.".into(),
+        files,
+    ));
     let root = rec.traces.first().map(|tr| tr.pressure_mmhg.clone()).unwrap_or_default();
+    let mut flows = vec![Series::line("aortic valve (ejection)", t.clone(), rec.aortic_valve_flow_ml_s.clone())];
+    if net.description().heart.is_some() {
+        flows.push(Series::line("mitral valve (filling)", t.clone(), rec.mitral_flow_ml_s.clone()));
+    }
     let files = line_plot(
         &dir.join("left_ventricle"),
-        "left ventricle: pressure, volume and aortic valve flow",
+        "left ventricle: pressure, volume, and flow through its valves",
         "time in the beat (s)",
         &[
             Panel::new(
@@ -488,17 +569,60 @@ fn write_plots(
                 ],
             ),
             Panel::new("volume (ml)", vec![Series::line("left ventricle", t.clone(), rec.lv_volume_ml.clone())]),
-            Panel::new(
-                "flow (ml/s)",
-                vec![Series::line("aortic valve", t.clone(), rec.aortic_valve_flow_ml_s.clone())],
-            ),
+            Panel::new("flow (ml/s)", flows),
         ],
     )?;
-    written.extend(files);
+    written.push((
+        "The left ventricle over the beat: its pressure against the root's, its volume, and the aortic (ejection) \
+         and mitral (filling) valve flows."
+            .into(),
+        files,
+    ));
     if let Some(files) = pressure_volume_loop(dir, rec, parameters)? {
-        written.extend(files);
+        written.push((
+            "The left ventricle's pressure-volume loop with its end-diastolic and end-systolic points and the \
+             end-systolic pressure-volume relation."
+                .into(),
+            files,
+        ));
+    }
+    if let Some(files) = convergence_plot(dir, r, tolerance)? {
+        written.push((
+            "Convergence to the periodic steady state: each beat's RMS change of the aortic root pressure from the \
+             beat before, as a fraction of its pulse pressure (log scale), against the tolerance."
+                .into(),
+            files,
+        ));
     }
     Ok(written)
+}
+
+/// The steady-state driver's beat-to-beat change of the root pressure per beat against `tolerance`, on a log
+/// scale. None when no beat had one before it to compare with.
+fn convergence_plot(dir: &std::path::Path, r: &RunResult, tolerance: f64) -> Result<Option<[PathBuf; 2]>> {
+    if !r.beat_changes.iter().any(|c| c.is_finite() && *c > 0.0) {
+        return Ok(None);
+    }
+    let beats: Vec<f64> = (1..=r.beat_changes.len()).map(|b| b as f64).collect();
+    let last = beats.len() as f64;
+    let files = line_plot(
+        &dir.join("convergence"),
+        &format!(
+            "convergence of the aortic root pressure: {} after {} beats",
+            if r.converged { "steady state" } else { "NOT CONVERGED" },
+            r.beats
+        ),
+        "beat",
+        &[Panel::new(
+            "RMS beat-to-beat change / pulse pressure",
+            vec![
+                Series::with_markers("change from the beat before", beats, r.beat_changes.clone()),
+                Series::line(format!("tolerance {tolerance}"), vec![1.0, last.max(2.0)], vec![tolerance, tolerance]),
+            ],
+        )
+        .log_y()],
+    )?;
+    Ok(Some(files))
 }
 
 /// The left ventricle's pressure–volume loop (issue #17) with its end-diastolic point (largest volume), its
