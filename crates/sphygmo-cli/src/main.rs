@@ -13,6 +13,7 @@ mod lumped_cmd;
 mod network_cmd;
 mod output;
 mod plot;
+mod report;
 mod screen_cmd;
 mod selftest_cmd;
 mod simulate_cmd;
