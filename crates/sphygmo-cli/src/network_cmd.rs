@@ -303,6 +303,7 @@ fn show_table(net: &Network) -> String {
             cs
         ));
     }
+    out.push_str(&lesion_table(net));
     out.push_str(&format!(
         "\n× = anatomical copies the segment stands for (mirrored pairs); leak = flow lost to side branches along it.\n\
          {} segments, {} junctions, {} terminals, {} nodes\n\
@@ -328,6 +329,48 @@ fn show_table(net: &Network) -> String {
         cgs_to_ml_per_mmhg(net.terminal_compliance_cgs()),
         cgs_to_ml_per_mmhg(net.total_arterial_compliance_cgs()),
     ));
+    out
+}
+
+/// The lesions as the user wrote them (empty without any): segment, kind, centre and length (cm), degree (%), and
+/// the parts a stenosis splits its segment into.
+fn lesion_table(net: &Network) -> String {
+    let source = net.source_description();
+    if source.segments.iter().all(|s| s.lesions.is_empty()) {
+        return String::new();
+    }
+    let mut out = format!(
+        "\nlesions (a stenosis splits its segment; the parts are listed above):\n{:>3} {:<22} {:<9} {:>9} {:>9} {:>24} {:>8}\n",
+        "id", "segment", "kind", "centre cm", "length cm", "degree", "parts"
+    );
+    for seg in &source.segments {
+        for l in &seg.lesions {
+            let (kind, degree) = match l.kind {
+                network::LesionKind::Stenosis => {
+                    ("stenosis", format!("{} % area reduction", l.area_reduction_percent.unwrap_or(f64::NAN)))
+                }
+                network::LesionKind::Aneurysm => {
+                    ("aneurysm", format!("+{} % area (peak)", l.dilation_percent.unwrap_or(f64::NAN)))
+                }
+            };
+            let parts = match (l.kind, net.splits().iter().find(|s| s.id == seg.id)) {
+                (network::LesionKind::Stenosis, Some(split)) => {
+                    split.parts.iter().map(|p| p.id.to_string()).collect::<Vec<_>>().join("→")
+                }
+                _ => "-".to_string(),
+            };
+            out.push_str(&format!(
+                "{:>3} {:<22} {:<9} {:>9.2} {:>9.2} {:>24} {:>8}\n",
+                seg.id,
+                truncate(&seg.name, 22),
+                kind,
+                l.center_cm,
+                l.length_cm,
+                degree,
+                parts
+            ));
+        }
+    }
     out
 }
 

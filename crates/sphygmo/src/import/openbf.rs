@@ -437,6 +437,7 @@ pub fn import(yaml: &str, inlet: &[(f64, f64)]) -> Result<Imported, ImportError>
             grid_intervals: v.M,
             murray_k_per_s: 0.0,
             mirrored: false,
+            lesions: Vec::new(),
         });
         sites.push(Site { name: format!("{}_mid", v.label), segment: i as u32 + 1, fraction: 0.5 });
 
@@ -454,6 +455,7 @@ pub fn import(yaml: &str, inlet: &[(f64, f64)]) -> Result<Imported, ImportError>
                     .iter()
                     .map(|&k| Daughter { segment: k as u32 + 1, contraction: 1.0, entry_length_cm: 0.0, pedley_c: 0.0 })
                     .collect(),
+                stenosis: None,
             });
             continue;
         }

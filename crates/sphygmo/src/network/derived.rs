@@ -25,7 +25,7 @@
 //! them is allocated; the simulated length left after the entry lengths; the wall thickness and wave speed at every
 //! node; the tube law over the pressures a run can reach; and that every derived quantity is finite.
 
-use super::description::{NetworkDescription, Taper, TubeLawChoice};
+use super::description::{LesionKind, NetworkDescription, Segment, TubeLawChoice};
 use super::limits;
 use super::validate::{segment_label, Problems};
 use super::{Problem, Topology};
@@ -108,17 +108,11 @@ pub(crate) fn derive(
     let mut geometry: Vec<SegmentGeometry> = Vec::with_capacity(d.segments.len());
 
     // The grid: simulated lengths and interval counts, all checked before any per-node array is allocated.
-    let mut grid: Vec<(f64, usize)> = Vec::with_capacity(d.segments.len());
+    let mut grid: Vec<(f64, usize, f64)> = Vec::with_capacity(d.segments.len());
     let mut total_nodes: usize = 0;
     for (i, s) in d.segments.iter().enumerate() {
-        let mut length = s.length_cm;
-        if let Some(j) = t.parent_junction[i] {
-            let k = t.junction_daughters[j].iter().position(|&x| x == i).expect("topology is consistent");
-            length -= d.junctions[j].daughters[k].entry_length_cm;
-        }
-        if let Some(j) = t.child_junction[i] {
-            length -= d.junctions[j].parent_entry_length_cm;
-        }
+        let (entry, exit) = super::lesion::entry_lengths(d, t, i);
+        let length = s.length_cm - entry - exit;
         if !(length >= limits::LENGTH.lo) {
             p.add(
                 segment_label(d, i),
@@ -159,7 +153,21 @@ pub(crate) fn derive(
         }
         let intervals = intervals as usize;
         total_nodes = total_nodes.saturating_add(intervals + 1);
-        grid.push((length, intervals));
+        for (k, lesion) in s.lesions.iter().enumerate() {
+            let spanned = lesion.length_cm / (length / intervals as f64);
+            if lesion.kind == LesionKind::Aneurysm && spanned < limits::ANEURYSM_MIN_INTERVALS {
+                p.add(
+                    format!("{}, lesion {}", segment_label(d, i), k + 1),
+                    Some("length_cm"),
+                    format!(
+                        "the aneurysm spans {spanned:.2} grid intervals, fewer than the {} that resolve its dilation \
+                         (refine [grid] target_dx_cm or give the segment grid_intervals)",
+                        limits::ANEURYSM_MIN_INTERVALS
+                    ),
+                );
+            }
+        }
+        grid.push((length, intervals, entry));
     }
     if p.0.is_empty() && total_nodes > limits::MAX_NODES {
         p.add(
@@ -179,8 +187,10 @@ pub(crate) fn derive(
 
     let b = d.wall.as_ref().map_or(0.0, |w| w.wave_speed_pressure_slope_per_mmhg) / crate::units::DYN_CM2_PER_MMHG;
     let p0 = mmhg_to_dyn_cm2(d.reference.pressure_mmhg);
+    // The radii Murray's law (3.1.6) sees: an aneurysm's dilation carries no more flow than the vessel it dilates.
+    let mut murray_radius: Vec<Vec<f64>> = vec![Vec::new(); d.segments.len()];
     for (i, s) in d.segments.iter().enumerate() {
-        let (length, intervals) = grid[i];
+        let (length, intervals, entry) = grid[i];
         let nodes = intervals + 1;
         let dx = length / intervals as f64;
         let mut g = SegmentGeometry {
@@ -196,14 +206,10 @@ pub(crate) fn derive(
         };
         for j in 0..nodes {
             let xi = j as f64 / intervals as f64;
-            let a = match s.taper {
-                Taper::Area => s.proximal_area_cm2 + (s.distal_area_cm2 - s.proximal_area_cm2) * xi,
-                Taper::Radius => {
-                    let (rp, rd) = (s.proximal_area_cm2.sqrt(), s.distal_area_cm2.sqrt());
-                    (rp + (rd - rp) * xi).powi(2)
-                }
-            };
+            let undilated = s.taper.area_at(s.proximal_area_cm2, s.distal_area_cm2, xi);
+            let a = undilated * aneurysm_factor(s, entry + j as f64 * dx);
             let r = (a / std::f64::consts::PI).sqrt();
+            murray_radius[i].push((undilated / std::f64::consts::PI).sqrt());
             let (h, c) = match (s.young_modulus_dyn_cm2, s.wave_speed_cm_s) {
                 (Some(e), _) => {
                     let h = match (s.wall_thickness_cm, &d.wall) {
@@ -240,7 +246,7 @@ pub(crate) fn derive(
         let s = &d.segments[i];
         let k = s.murray_k_per_s;
         let last = geometry[i].nodes() - 1;
-        let r3 = |g: &SegmentGeometry, j: usize| g.radius_cm[j].powi(3);
+        let r3 = |_: &SegmentGeometry, j: usize| murray_radius[i][j].powi(3);
 
         let downstream = if let Some(ti) = t.terminal[i] {
             let term = &d.terminals[ti];
@@ -350,6 +356,21 @@ pub(crate) fn derive(
     } else {
         Err(p.0)
     }
+}
+
+/// The factor an aneurysm multiplies the reference area by at `x_cm` from the segment's proximal end (as written):
+/// a cosine bump 1 + δ·½(1 + cos(2π(x − c)/Ls)) over |x − c| < Ls/2, δ the dilation; 1 elsewhere. Smooth (C¹) at
+/// its ends, so the grid sees no step in A0.
+fn aneurysm_factor(s: &Segment, x_cm: f64) -> f64 {
+    let mut factor = 1.0;
+    for l in s.lesions.iter().filter(|l| l.kind == LesionKind::Aneurysm) {
+        let z = (x_cm - l.center_cm) / l.length_cm;
+        if z.abs() < 0.5 {
+            let delta = l.dilation_percent.expect("validated") / 100.0;
+            factor *= 1.0 + delta * 0.5 * (1.0 + (2.0 * std::f64::consts::PI * z).cos());
+        }
+    }
+    factor
 }
 
 /// The wall of segment `i` at every node: a positive thickness, a wave speed within its range, and a tube law whose

@@ -226,6 +226,18 @@ impl Taper {
     fn is_default(&self) -> bool {
         *self == Taper::Area
     }
+
+    /// The reference area at `xi` (0 = proximal, 1 = distal end of the simulated length) between the proximal and
+    /// distal areas.
+    pub fn area_at(self, proximal_cm2: f64, distal_cm2: f64, xi: f64) -> f64 {
+        match self {
+            Taper::Area => proximal_cm2 + (distal_cm2 - proximal_cm2) * xi,
+            Taper::Radius => {
+                let (rp, rd) = (proximal_cm2.sqrt(), distal_cm2.sqrt());
+                (rp + (rd - rp) * xi).powi(2)
+            }
+        }
+    }
 }
 
 /// Spatial discretization (Section 3.1.2): each segment is divided into the nearest whole number of intervals of
@@ -293,6 +305,44 @@ pub struct Segment {
     /// Range: not on the root segment; at most 10 mirrored segments on any path (1024 copies).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub mirrored: bool,
+    /// Local lesions on the segment, `[[segment.lesion]]` (DESIGN-NOTES.md, "Local lesions"): a stenosis splits the
+    /// segment into two parts joined by a stenosis junction (Young and Tsai's pressure drop); an aneurysm dilates its
+    /// reference lumen in place. Range: inside the simulated part of the segment (clear of its junctions' entry
+    /// lengths), not overlapping each other.
+    #[serde(rename = "lesion", default, skip_serializing_if = "Vec::is_empty")]
+    pub lesions: Vec<Lesion>,
+}
+
+/// What a lesion is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LesionKind {
+    /// A local narrowing, modelled as a lumped Young–Tsai pressure drop between two parts of the segment.
+    Stenosis,
+    /// A local dilation of the reference lumen, modelled by geometry (a cosine bump of A0).
+    Aneurysm,
+}
+
+/// A local lesion on a segment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Lesion {
+    pub kind: LesionKind,
+    /// The lesion's centre, in cm from the segment's proximal end as written (of `length_cm`, junction entry
+    /// lengths included).
+    /// Range: the lesion must lie inside the simulated part, at least 0.01 cm from its ends.
+    pub center_cm: f64,
+    /// The lesion's length Ls.
+    /// Range: 0.01 to 100 cm.
+    pub length_cm: f64,
+    /// A stenosis's degree: the area reduction 1 − As/A0 at its throat, in percent of the reference area.
+    /// Range: (0, 99] %; only with `kind = "stenosis"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub area_reduction_percent: Option<f64>,
+    /// An aneurysm's peak dilation: the reference area at its centre is A0·(1 + dilation/100).
+    /// Range: (0, 1000] %; only with `kind = "aneurysm"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dilation_percent: Option<f64>,
 }
 
 /// A junction (thesis: bifurcation) of one parent into one or more daughters, (2.3.1)–(2.3.13).
@@ -306,6 +356,24 @@ pub struct Junction {
     pub parent_entry_length_cm: f64,
     #[serde(rename = "daughter", default)]
     pub daughters: Vec<Daughter>,
+    /// A stenosis between the parent and its single daughter: Young and Tsai's lumped pressure drop (DESIGN-NOTES.md,
+    /// "Local lesions"), added to the junction's energy equation. A segment's `[[segment.lesion]]` stenosis becomes
+    /// such a junction, with zero entry lengths, Kc = 1 and C = 0.
+    /// Range: one daughter, not mirrored.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stenosis: Option<JunctionStenosis>,
+}
+
+/// The stenosis of a stenosis junction. A0 is the parent's distal reference area, As = A0·(1 − reduction/100).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JunctionStenosis {
+    /// Ls, the stenosis's length.
+    /// Range: 0.01 to 100 cm.
+    pub length_cm: f64,
+    /// 1 − As/A0 in percent.
+    /// Range: (0, 99] %.
+    pub area_reduction_percent: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -142,5 +142,12 @@ pub const INLET_FLOW: Limit = Limit::new(-1e4, 1e4, "ml/s");
 pub const PROFILE_GAMMA: Limit = Limit::new(0.1, 100.0, "");
 pub const KELVIN_VOIGT_B0: Limit = Limit::new(0.0, 1e7, "dyn·s/cm");
 pub const KELVIN_VOIGT_B1: Limit = Limit::new(0.0, 1e7, "dyn·s");
+// [[segment.lesion]] and a junction's `stenosis`
+pub const LESION_LENGTH: Limit = Limit::new(0.01, 100.0, "cm");
+/// (0, 99] %: the lower end is the smallest reduction that is not zero to the printed precision.
+pub const STENOSIS_AREA_REDUCTION: Limit = Limit::new(1e-3, 99.0, "%");
+pub const ANEURYSM_DILATION: Limit = Limit::new(1e-3, 1000.0, "%");
+/// An aneurysm must span at least this many grid intervals, so that the grid resolves its bump of A0.
+pub const ANEURYSM_MIN_INTERVALS: f64 = 4.0;
 // [[site]]
 pub const SITE_FRACTION: Limit = Limit::new(0.0, 1.0, "");

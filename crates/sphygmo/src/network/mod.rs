@@ -8,11 +8,13 @@
 
 mod derived;
 mod description;
+mod lesion;
 pub mod limits;
 mod validate;
 
 pub use derived::{SegmentGeometry, TerminalParameters};
 pub use description::*;
+pub use lesion::{SegmentPart, SplitSegment};
 pub use validate::Problem;
 
 use std::fmt;
@@ -106,7 +108,13 @@ pub fn standard_case() -> Network {
 /// description's lists.
 #[derive(Debug, Clone)]
 pub struct Network {
+    /// The description simulated: the user's, with every stenosis made a split and a stenosis junction
+    /// ([`lesion`]); the user's itself when it has none.
     description: NetworkDescription,
+    /// The description as the user gave it.
+    source: NetworkDescription,
+    /// The segments split at stenoses.
+    splits: Vec<SplitSegment>,
     topology: Topology,
     geometry: Vec<SegmentGeometry>,
     terminals: Vec<TerminalParameters>,
@@ -136,8 +144,20 @@ impl Network {
     /// Validate a description and derive its quantities. Every problem found is reported, not just the first.
     pub fn new(description: NetworkDescription) -> Result<Network, NetworkError> {
         let topology = validate::validate(&description).map_err(NetworkError::Invalid)?;
-        let (geometry, terminals) = derived::derive(&description, &topology).map_err(NetworkError::Invalid)?;
-        Ok(Network { description, topology, geometry, terminals })
+        if !lesion::any(&description) {
+            let (geometry, terminals) = derived::derive(&description, &topology).map_err(NetworkError::Invalid)?;
+            let source = description.clone();
+            return Ok(Network { description, source, splits: Vec::new(), topology, geometry, terminals });
+        }
+        let mut problems = validate::Problems::default();
+        lesion::check(&description, &topology, &mut problems);
+        if !problems.0.is_empty() {
+            return Err(NetworkError::Invalid(problems.0));
+        }
+        let (simulated, splits) = lesion::expand(&description, &topology);
+        let topology = validate::validate(&simulated).map_err(NetworkError::Invalid)?;
+        let (geometry, terminals) = derived::derive(&simulated, &topology).map_err(NetworkError::Invalid)?;
+        Ok(Network { description: simulated, source: description, splits, topology, geometry, terminals })
     }
 
     /// Parse and validate TOML text.
@@ -175,17 +195,34 @@ impl Network {
         if !(0.0..=1.0).contains(&fraction) {
             return Err(format!("the fraction along the segment must lie in [0, 1], got {fraction}"));
         }
-        let s = self.segment_index(segment_id).ok_or_else(|| format!("no segment with id {segment_id}"))?;
+        let (id, part_fraction) = match self.splits.iter().find(|s| s.id == segment_id) {
+            Some(split) => split.locate(fraction),
+            None => (segment_id, fraction),
+        };
+        let s = self.segment_index(id).ok_or_else(|| format!("no segment with id {segment_id}"))?;
         let nodes = self.geometry[s].nodes();
         Ok(crate::solver::Probe {
             name: format!("segment{segment_id}_at{fraction}"),
             segment: s,
-            position: fraction * (nodes - 1) as f64,
+            position: part_fraction * (nodes - 1) as f64,
         })
     }
 
+    /// The description simulated: the user's ([`Self::source_description`]) with every stenosis made a split of
+    /// its segment and a stenosis junction (DESIGN-NOTES.md, "Local lesions"); the user's itself without stenoses.
+    /// Segment and junction indices everywhere are positions in its lists.
     pub fn description(&self) -> &NetworkDescription {
         &self.description
+    }
+
+    /// The description as the user gave it, lesions on their segments.
+    pub fn source_description(&self) -> &NetworkDescription {
+        &self.source
+    }
+
+    /// The segments split at stenoses, with their parts in [`Self::description`].
+    pub fn splits(&self) -> &[SplitSegment] {
+        &self.splits
     }
 
     pub fn segments(&self) -> &[Segment] {
@@ -331,6 +368,11 @@ impl Network {
             let (xp, xd) = (junction.parent_entry_length_cm, junction.daughters[k].entry_length_cm);
             x += xp + xd;
             t += xp / g.c0_cm_s[g.nodes() - 1] + xd / self.geometry[next].c0_cm_s[0];
+            // A stenosis's length is not simulated, but the path runs through it (at the parent's end speed).
+            if let Some(st) = &junction.stenosis {
+                x += st.length_cm;
+                t += st.length_cm / g.c0_cm_s[g.nodes() - 1];
+            }
             out.push((x, t));
         }
         out

@@ -300,6 +300,7 @@ fn mirrored_chain(n: u32) -> NetworkDescription {
             parent: id,
             parent_entry_length_cm: 0.0,
             daughters: vec![Daughter { segment: id + 1, contraction: 1.0, entry_length_cm: 0.0, pedley_c: 0.0 }],
+            stenosis: None,
         })
         .collect();
     let mut terminal = d.terminals[0].clone();

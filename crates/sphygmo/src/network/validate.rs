@@ -134,6 +134,34 @@ pub(crate) fn validate(d: &NetworkDescription) -> Result<Topology, Vec<Problem>>
             parent_junction[di] = Some(j);
             daughters.push(di);
         }
+        if let Some(st) = &junction.stenosis {
+            p.limit(&loc, "stenosis.length_cm", st.length_cm, &limits::LESION_LENGTH);
+            p.limit(
+                &loc,
+                "stenosis.area_reduction_percent",
+                st.area_reduction_percent,
+                &limits::STENOSIS_AREA_REDUCTION,
+            );
+            if junction.daughters.len() != 1 {
+                p.add(
+                    &loc,
+                    Some("stenosis"),
+                    format!("a stenosis junction joins one parent to one daughter, got {}", junction.daughters.len()),
+                );
+            }
+            if let Some(&di) = daughters.first() {
+                if d.segments[di].mirrored {
+                    p.add(
+                        &loc,
+                        Some("stenosis"),
+                        format!(
+                            "the daughter of a stenosis junction, {}, cannot be mirrored (mirror the parent instead)",
+                            segment_label(d, di)
+                        ),
+                    );
+                }
+            }
+        }
         junction_parent.push(parent.unwrap_or(usize::MAX));
         junction_daughters.push(daughters);
     }

@@ -13,6 +13,9 @@
 //! velocities the N−1 energy equations give for the parent. Here the same equations are solved together, implicitly
 //! (backward Euler in the ∂/∂t terms), by Newton's method on the branch pressures with an analytic Jacobian, so that
 //! continuity holds to the solver's tolerance at every step for any number of daughters (DESIGN-NOTES.md).
+//!
+//! A stenosis junction (one daughter) adds Young and Tsai's ΔP(Q, dQ/dt) ([`super::stenosis`]) to its energy
+//! equation, Q = A₁U₁ the parent's outflow and dQ/dt by backward Euler, solved in the same Newton iteration.
 
 use super::characteristic::{Characteristic, HalfCell};
 use super::fields::NodeFields;
@@ -95,6 +98,8 @@ pub fn solve(
     // pressure (a prescribed inflow that stops, openBF's Pext = Pout = 0), a relative tolerance of 1e-11 dyn/cm²
     // asks for more than round-off in the energy equations allows, and Newton would "fail" on a trivial state.
     let p_scale = old_p.iter().take(m).fold(0.0f64, |s, x| s.max(x.abs())).max(PRESSURE_TOLERANCE_FLOOR);
+    // A stenosis junction's flow at time n, for the backward-Euler dQ/dt of its inertial term.
+    let q_old = old_a[0] * old_u[0];
     for iter in 0..MAX_ITER {
         // Branch states at the current iterate.
         let u0 = chars[0].velocity(p[0]);
@@ -126,6 +131,14 @@ pub fn solve(
                 - 0.5 * rho * u0 * u0
                 + 0.5 * rho * b.lambda * ud * psi;
             jac[d * m] = (rho * x0 / dt - rho * u0 + 0.5 * rho * b.lambda * ud * dpsi_du0) * du0 - 1.0;
+            if let Some(st) = &j.stenosis {
+                // + ΔP(Q, dQ/dt), Q = A₁U₁ the parent's outflow (validated: one daughter).
+                let (a0, da0) = law[0].area_and_compliance(p[0]);
+                let q = a0 * u0;
+                res[d] += st.pressure_drop(q, (q - q_old) / dt);
+                let dq_dp0 = da0 * u0 + a0 * du0;
+                jac[d * m] += (st.viscous + 2.0 * st.turbulent * q.abs() + st.inertance / dt) * dq_dp0;
+            }
             jac[d * m + d] =
                 (rho * b.x / dt + rho * (ud * b.f + ud.abs() * b.k) + 0.5 * rho * b.lambda * (psi + ud * dpsi_dud))
                     * dud

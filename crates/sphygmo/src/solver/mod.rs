@@ -6,7 +6,7 @@
 //! - `state`: what evolves (struct of arrays over all nodes, terminal charges, ventricle, lumped loop);
 //! - `fields`: views of the node fields and of what one step reads, for the schemes below;
 //! - `interior`: MacCormack (2.2.11)–(2.2.13); `characteristic`: the coupling of every boundary to the interior;
-//! - boundaries: `junction` (2.3.1)–(2.3.13), `terminal` (2.3.22)–(2.3.43), `heart` (2.3.14)–(2.3.21);
+//! - boundaries: `junction` (2.3.1)–(2.3.13) (with `stenosis`, Young and Tsai's lumped law), `terminal` (2.3.22)–(2.3.43), `heart` (2.3.14)–(2.3.21);
 //! - `inlet`: the ventricle or a prescribed inflow at the root;
 //! - `memory`: Zielke friction and viscoelastic creep at every node, recursive or by direct history sums;
 //! - `kelvin_voigt`: the Kelvin–Voigt wall's viscous step;
@@ -37,6 +37,7 @@ pub(crate) mod parameters;
 pub(crate) mod plausibility;
 pub(crate) mod recorder;
 pub(crate) mod state;
+pub mod stenosis;
 pub(crate) mod terminal;
 pub(crate) mod tube_law;
 pub(crate) mod workspace;

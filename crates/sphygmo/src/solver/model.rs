@@ -4,7 +4,8 @@
 //!
 //! Junction constants (2.3.4)–(2.3.11): k = (1 − 1/Kc)², f = 1/Kc², and Pedley's λ_n = (16C/√2)·[(1/Re₁)(D₁/Dₙ)
 //! (Lₙ/Dₙ)]^½ (2.3.6), held constant in time as the thesis does (Section 2.3.1.c), with Re₁ the parent's Reynolds
-//! number at its reference (Murray) mean flow and Lₙ the daughter's simulated length.
+//! number at its reference (Murray) mean flow and Lₙ the daughter's simulated length. A stenosis junction carries
+//! Young and Tsai's law ([`super::stenosis`]) with A0 the parent's distal reference area.
 
 use super::inlet::{Inlet, PeriodicWaveform};
 use super::memory::MemoryKind;
@@ -199,6 +200,8 @@ pub struct JunctionModel {
     pub id: u32,
     /// Branch 0 is the parent, the others the daughters.
     pub branches: Vec<BranchModel>,
+    /// A stenosis junction's Young–Tsai law (one daughter), on the flow leaving the parent.
+    pub stenosis: Option<super::stenosis::StenosisModel>,
 }
 
 #[derive(Debug, Clone)]
@@ -403,7 +406,17 @@ impl Model {
                     lambda,
                 });
             }
-            junctions.push(JunctionModel { id: junction.id, branches });
+            // A0 of the law: the parent's distal reference area (the unobstructed lumen just proximal of it).
+            let stenosis = junction.stenosis.as_ref().map(|st| {
+                super::stenosis::StenosisModel::young_tsai(
+                    a1,
+                    st.area_reduction_percent / 100.0,
+                    st.length_cm * params.length_scale,
+                    rho,
+                    mu,
+                )
+            });
+            junctions.push(JunctionModel { id: junction.id, branches, stenosis });
         }
 
         let terminals = network

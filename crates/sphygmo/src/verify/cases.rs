@@ -77,6 +77,7 @@ pub fn tube_network(tubes: &[Tube], outlet: Outlet, dx_cm: f64, viscosity_poise:
             thickness_law: None,
             taper: Default::default(),
             grid_intervals: None,
+            lesions: Vec::new(),
         })
         .collect();
     d.junctions = if tubes.len() > 1 {
@@ -87,6 +88,7 @@ pub fn tube_network(tubes: &[Tube], outlet: Outlet, dx_cm: f64, viscosity_poise:
             daughters: (2..=tubes.len() as u32)
                 .map(|id| Daughter { segment: id, contraction: 1.0, entry_length_cm: 0.0, pedley_c: 0.0 })
                 .collect(),
+            stenosis: None,
         }]
     } else {
         vec![]
@@ -551,6 +553,8 @@ pub fn run_all() -> Vec<CaseResult> {
         greens_law,
         junction_reflection,
         super::junction_loss::junction_losses,
+        super::stenosis::steady_tube,
+        super::stenosis::carotid,
         terminal_reflection,
         wave_speed,
         womersley,

@@ -7,6 +7,8 @@
 //!   delay ∫dx/c of a step wave (the thesis prints the exponent as −1 and the factor as 1.44: misprints);
 //! - reflection at a lossless junction, (3.2.6): Γ = (Y1 − ΣYd)/(Y1 + ΣYd), Y = A/(ρc);
 //! - the steady energy loss at a junction, (2.3.8)–(2.3.11): Wolf's Kc and Pedley's λ ([`junction_loss`]);
+//! - a stenosis's pressure drop against Young and Tsai's law, in a steady tube and in the standard case's left
+//!   common carotid ([`stenosis`]);
 //! - reflection at a terminal windkessel, (2.3.25): |Γ(ω)| = Rs/√((Rs + 2Z0)² + (2ωCsRsZ0)²);
 //! - the linear wave speed of a small pulse in a uniform tube against c0;
 //! - Womersley flow: the Zielke friction model in a nearly rigid tube against the exact oscillatory solution;
@@ -23,6 +25,7 @@ pub mod cases;
 pub mod creep_wave;
 pub mod junction_loss;
 pub mod standard_grid;
+pub mod stenosis;
 
 pub use cases::run_all;
 
