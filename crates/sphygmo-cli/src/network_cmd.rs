@@ -11,7 +11,8 @@ use std::process::ExitCode;
 pub enum NetworkCommand {
     /// Print a table of the segments with their derived quantities: simulated length (cm), nodes, dx (cm),
     /// areas (cm²), Young's modulus (10⁶ dyn/cm²), wall thickness (mm), wave speed c0 (cm/s), mean inflow and
-    /// leakage (ml/s), and the terminal windkessels' Z0 and Rs (PRU) and Cs (ml/mmHg).
+    /// leakage (ml/s), and the terminal windkessels' Z0 and Rs (PRU) and Cs (ml/mmHg); then the lesions (segment,
+    /// kind, centre and length in cm, degree in %, the parts a stenosis splits its segment into).
     Show(NetworkArg),
     /// Print the mean flow entering each segment at the reference state (ml/s), from Murray's law (Section 3.1.4).
     Flows {

@@ -234,3 +234,23 @@ fn structural_nonsense_is_refused() {
     }
     std::fs::remove_dir_all(dir).ok();
 }
+
+#[test]
+fn show_lists_a_stenosis_and_the_parts_it_splits_its_segment_into() {
+    let text = std::fs::read_to_string(repo_tests_dir().join("networks/y-bifurcation.toml")).unwrap();
+    let at = text.find("[[segment]]\nid = 3").expect("segment 3 follows segment 2");
+    let lesion = "[[segment.lesion]]\nkind = \"stenosis\"\ncenter_cm = 7.5\nlength_cm = 2.0\n\
+                  area_reduction_percent = 75\n\n";
+    let dir = temp_dir("lesion-show");
+    let file = dir.join("stenosis.toml");
+    std::fs::write(&file, format!("{}{lesion}{}", &text[..at], &text[at..])).unwrap();
+    let out = sphygmo(&["network", "show", "--network", file.to_str().unwrap()]);
+    let shown = stdout(&out);
+    assert!(out.status.success(), "{}", stderr(&out));
+    // The distal part takes the next free id, 4, and the table of lesions names segment, kind, degree and parts.
+    assert!(shown.contains("  4 left branch (distal t"), "{shown}");
+    assert!(shown.contains("centre cm") && shown.contains("length cm"), "{shown}");
+    let row = shown.lines().find(|l| l.contains(" stenosis ") && l.contains("%")).expect("a lesion row");
+    assert!(row.contains("left branch") && row.contains("7.50") && row.contains("75 % area reduction"), "{row}");
+    assert!(row.trim_end().ends_with("2→4"), "{row}");
+}

@@ -9,6 +9,10 @@
 //!   the reference wave speed by Moens–Korteweg, c0 = √(E h / (2 ρ r)) (3.1.1), or a given uniform c0. A Laplace-law
 //!   segment (openBF) has c0² = β√A0/(2ρ) with β = (4/3)√π E h / A0, i.e. c0 = √(2 E h / (3 ρ r)).
 //! - A segment's `grid_intervals` overrides the grid spacing (openBF's M nodes per vessel).
+//! - An aneurysm (`[[segment.lesion]]`, DESIGN-NOTES.md "Local lesions") multiplies A0 by a cosine bump
+//!   1 + d·½(1 + cos(2π(x − c)/Ls)) over its length; thickness and c0 then follow at the dilated radius as above, while
+//!   the Murray flows below use the undilated radius. (A stenosis never reaches here: [`super::lesion`] has made it a
+//!   split and a stenosis junction.)
 //! - Murray flows (3.1.6), DESIGN §5: at each node Q = max(K r³, Q of the next node downstream) where K > 0, and
 //!   Q = Q downstream where K = 0; at the distal node, Q is exactly the sum of the daughters' inflows (a mirrored daughter
 //!   counted twice), or for a terminal K r³ (or the flow its given resistance passes at P0 against Pv). This
