@@ -12,7 +12,8 @@ use std::process::ExitCode;
 pub enum NetworkCommand {
     /// Print a table of the segments with their derived quantities: simulated length (cm), nodes, dx (cm),
     /// areas (cm²), Young's modulus (10⁶ dyn/cm²), wall thickness (mm), wave speed c0 (cm/s), mean inflow and
-    /// leakage (ml/s), and the terminal windkessels' Z0 and Rs (PRU) and Cs (ml/mmHg).
+    /// leakage (ml/s), and the terminal windkessels' Z0 and Rs (PRU) and Cs (ml/mmHg); then the lesions (segment,
+    /// kind, centre and length in cm, degree in %, the parts a stenosis splits its segment into).
     Show(NetworkArg),
     /// Print the mean flow entering each segment at the reference state (ml/s), from Murray's law (Section 3.1.4).
     Flows {
@@ -324,6 +325,7 @@ fn show_table(net: &Network) -> String {
             cs
         ));
     }
+    out.push_str(&lesion_table(net));
     out.push_str(&format!(
         "\n× = anatomical copies the segment stands for (mirrored pairs); prox/dist = at the proximal/distal end; E = \
          Young's modulus; h = wall thickness; c0 = wave speed at the reference pressure; Q in = mean flow entering \
@@ -352,6 +354,48 @@ fn show_table(net: &Network) -> String {
         cgs_to_ml_per_mmhg(net.terminal_compliance_cgs()),
         cgs_to_ml_per_mmhg(net.total_arterial_compliance_cgs()),
     ));
+    out
+}
+
+/// The lesions as the user wrote them (empty without any): segment, kind, centre and length (cm), degree (%), and
+/// the parts a stenosis splits its segment into.
+fn lesion_table(net: &Network) -> String {
+    let source = net.source_description();
+    if source.segments.iter().all(|s| s.lesions.is_empty()) {
+        return String::new();
+    }
+    let mut out = format!(
+        "\nlesions (a stenosis splits its segment; the parts are listed above):\n{:>3} {:<22} {:<9} {:>9} {:>9} {:>24} {:>8}\n",
+        "id", "segment", "kind", "centre cm", "length cm", "degree", "parts"
+    );
+    for seg in &source.segments {
+        for l in &seg.lesions {
+            let (kind, degree) = match l.kind {
+                network::LesionKind::Stenosis => {
+                    ("stenosis", format!("{} % area reduction", l.area_reduction_percent.unwrap_or(f64::NAN)))
+                }
+                network::LesionKind::Aneurysm => {
+                    ("aneurysm", format!("+{} % area (peak)", l.dilation_percent.unwrap_or(f64::NAN)))
+                }
+            };
+            let parts = match (l.kind, net.splits().iter().find(|s| s.id == seg.id)) {
+                (network::LesionKind::Stenosis, Some(split)) => {
+                    split.parts.iter().map(|p| p.id.to_string()).collect::<Vec<_>>().join("→")
+                }
+                _ => "-".to_string(),
+            };
+            out.push_str(&format!(
+                "{:>3} {:<22} {:<9} {:>9.2} {:>9.2} {:>24} {:>8}\n",
+                seg.id,
+                truncate(&seg.name, 22),
+                kind,
+                l.center_cm,
+                l.length_cm,
+                degree,
+                parts
+            ));
+        }
+    }
     out
 }
 
