@@ -73,6 +73,11 @@ pub struct ScreenArgs {
     /// pulses) or `lumped` (the 0-D closed circulation: the aortic root pulse only, thousands of times cheaper).
     #[arg(long, value_enum, default_value_t = GlobalModel::Distributed)]
     pub model: GlobalModel,
+    /// --global: each parameter uniform over this fraction of its Table 4.1 range, centred on its nominal value
+    /// (moved inside the range near a bound); 1 = the whole range. Table 4.1's whole ranges reach far outside
+    /// physiology (σ up to 0.005 s/ml turns the ejection factor 1 − σQ negative; about 1 run in 10 diverges).
+    #[arg(long, default_value_t = 1.0, value_name = "FRACTION")]
+    pub span: f64,
     /// --global: bootstrap resamples of the base rows for the 95 % intervals.
     #[arg(long, default_value_t = 1000, value_name = "B")]
     pub bootstrap: usize,
@@ -403,6 +408,9 @@ fn run_global(args: ScreenArgs) -> Result<ExitCode> {
     if args.bootstrap == 0 {
         bail!("--bootstrap must be at least 1");
     }
+    if !(args.span > 0.0 && args.span <= 1.0) {
+        bail!("--span must lie in (0, 1] (a fraction of each parameter's range), got {}", args.span);
+    }
     let net = args.network.load()?;
     let (nominal, _) = reduced_parameters_from(&net, &args.set, false, args.physics.preset.preset())?;
     let mut physics = SolverOptions::default();
@@ -417,6 +425,7 @@ fn run_global(args: ScreenArgs) -> Result<ExitCode> {
     let options = GlobalOptions {
         base_rows: args.rows,
         seed: args.seed,
+        span: args.span,
         threads: args.threads,
         sobol: SobolOptions { bootstrap_resamples: args.bootstrap, ..SobolOptions::default() },
         ..GlobalOptions::default()
@@ -449,6 +458,7 @@ fn run_global(args: ScreenArgs) -> Result<ExitCode> {
                        total Jansen 1999, 95 % bootstrap percentile intervals over the base rows",
             "model": format!("{:?}", args.model).to_lowercase(),
             "base_rows": g.base_rows,
+            "span": args.span,
             "runs": g.runs,
             "failed_runs": g.failed_runs,
             "failures": g.failures,
@@ -468,7 +478,7 @@ fn run_global(args: ScreenArgs) -> Result<ExitCode> {
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
-        print!("{}", global_table(&g, sites[0], &carried, &not_carried, wall_s, args.threads));
+        print!("{}", global_table(&g, args.span, sites[0], &carried, &not_carried, wall_s, args.threads));
     }
     if let Some(mut out) = out {
         out.write("sobol.csv", global_csv(&g).as_bytes())?;
@@ -540,6 +550,7 @@ impl<T, I: Iterator<Item = T>> PartitionMap<T> for I {
 
 fn global_table(
     g: &GlobalSensitivity,
+    span: f64,
     site: &str,
     carried: &[&str],
     not_carried: &[&str],
@@ -550,7 +561,8 @@ fn global_table(
     let _ = writeln!(
         out,
         "global sensitivity: first-order S and total ST Sobol indices with 95 % bootstrap intervals, every parameter \
-         uniform over its Table 4.1 range; parameters with ST ≥ 0.02 shown"
+         uniform over {} of its Table 4.1 range; parameters with ST ≥ 0.02 shown",
+        if span >= 1.0 { "the whole".to_string() } else { format!("{span} (around nominal)") }
     );
     for o in &g.outputs {
         match &o.indices {

@@ -497,8 +497,7 @@ fn screen_global_gives_sobol_indices_with_intervals() {
     let outputs = v["outputs"].as_array().unwrap();
     assert_eq!(outputs.len(), 6);
     // Some outputs may lose too many rows at N = 8 (failed runs); those that have indices carry 27 intervals.
-    let with_indices: Vec<&serde_json::Value> =
-        outputs.iter().filter(|o| o["indices"]["total"].is_array()).collect();
+    let with_indices: Vec<&serde_json::Value> = outputs.iter().filter(|o| o["indices"]["total"].is_array()).collect();
     assert!(!with_indices.is_empty(), "{v}");
     for o in with_indices {
         for i in o["indices"]["total"].as_array().unwrap() {

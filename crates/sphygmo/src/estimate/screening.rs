@@ -117,7 +117,7 @@ pub enum ScreeningError {
     Standard(String),
     #[error("the standard run's {site} {quantity:?} is flat (min = max = {value}): (4.2.5) cannot normalize it")]
     Flat { site: &'static str, quantity: ScreenedQuantity, value: f64 },
-    #[error("the step must be a fraction of the range in (0, 1], got {0}")]
+    #[error("the step (or span) must be a fraction of the range in (0, 1], got {0}")]
     Step(f64),
     #[error("threads must be 1 or more, got {0}")]
     Threads(usize),
@@ -449,8 +449,11 @@ pub struct GlobalOptions {
     pub base_rows: usize,
     /// The design's scrambling seed.
     pub seed: u32,
-    /// The parameters varied, each uniformly over its whole Table 4.1 range (default: all 27).
+    /// The parameters varied (default: all 27).
     pub parameters: Vec<&'static ParameterInfo>,
+    /// Each parameter is uniform over this fraction of its Table 4.1 range, centred on its nominal value and
+    /// shifted inside the range where it would cross a bound (1 = the whole range, the default).
+    pub span: f64,
     pub threads: usize,
     pub sobol: SobolOptions,
 }
@@ -461,6 +464,7 @@ impl Default for GlobalOptions {
             base_rows: 32,
             seed: 1,
             parameters: PARAMETERS.iter().collect(),
+            span: 1.0,
             threads: 1,
             sobol: SobolOptions::default(),
         }
@@ -489,6 +493,14 @@ pub struct GlobalSensitivity {
     pub failures: Vec<String>,
 }
 
+/// The interval a parameter is sampled over: `span` of its range centred on `nominal`, moved inside the range.
+pub fn sampled_interval(info: &ParameterInfo, nominal: f64, span: f64) -> (f64, f64) {
+    let width = span * (info.max - info.min);
+    // min/max rather than clamp: at span 1, max − width may round below min.
+    let lo = (nominal - 0.5 * width).min(info.max - width).max(info.min);
+    (lo, (lo + width).min(info.max))
+}
+
 /// First-order and total Sobol indices of `run`'s outputs (named `outputs`, one value each per run, NaN where a run
 /// has no value) over the parameters' whole ranges: a Saltelli design mapped linearly onto the ranges, every point
 /// run from `nominal` with the point's values set, in parallel. `progress` is called once per finished run.
@@ -505,6 +517,14 @@ where
     if options.threads == 0 {
         return Err(ScreeningError::Threads(0));
     }
+    if !(options.span > 0.0 && options.span <= 1.0) {
+        return Err(ScreeningError::Step(options.span));
+    }
+    let intervals: Vec<(f64, f64)> = options
+        .parameters
+        .iter()
+        .map(|info| sampled_interval(info, nominal.get(info.name).expect("listed"), options.span))
+        .collect();
     let k = options.parameters.len();
     let design =
         SaltelliDesign::new(k, options.base_rows, options.seed).map_err(|e| ScreeningError::Design(e.to_string()))?;
@@ -518,9 +538,10 @@ where
             .par_iter()
             .map(|u| {
                 let mut p = nominal.clone();
-                let set = options.parameters.iter().zip(u.iter()).try_for_each(|(info, &x)| {
-                    p.set(info.name, scale(x, info.min, info.max).clamp(info.min, info.max))
-                });
+                let set =
+                    options.parameters.iter().zip(&intervals).zip(u.iter()).try_for_each(|((info, &(lo, hi)), &x)| {
+                        p.set(info.name, scale(x, lo, hi).clamp(info.min, info.max))
+                    });
                 let out = match set {
                     Ok(()) => run(&p).and_then(|v| {
                         if v.len() == outputs.len() {
@@ -570,6 +591,7 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::solver::parameter_info;
 
     #[test]
     fn dimensionless_beat_interpolates_periodically() {
@@ -656,6 +678,17 @@ mod tests {
         assert_eq!(ranks, (1..=27).collect::<Vec<_>>());
     }
 
+    #[test]
+    fn sampled_intervals_stay_inside_the_range() {
+        let hr = parameter_info("hr").unwrap();
+        assert_eq!(sampled_interval(hr, 72.0, 1.0), (20.0, 200.0));
+        assert_eq!(sampled_interval(hr, 72.0, 0.2), (54.0, 90.0));
+        // Near a bound the interval keeps its width and moves inside.
+        assert_eq!(sampled_interval(hr, 25.0, 0.2), (20.0, 56.0));
+        let pv = parameter_info("pv").unwrap();
+        assert_eq!(sampled_interval(pv, 4.5, 0.2), (0.0, 10.0));
+    }
+
     /// The global analysis over a linear "model" of two parameters, in units of their ranges: S = ST = 1/5 and 4/5,
     /// every other parameter 0; one output constant (an error of its own); runs failing in a corner are dropped.
     #[test]
@@ -663,7 +696,7 @@ mod tests {
         let net = crate::network::standard_case();
         let nominal = Parameters::nominal(&net);
         let unit = |p: &Parameters, name: &str| {
-            let i = crate::solver::parameter_info(name).unwrap();
+            let i = parameter_info(name).unwrap();
             (p.get(name).unwrap() - i.min) / (i.max - i.min)
         };
         let outputs = vec!["linear".to_string(), "constant".to_string()];
