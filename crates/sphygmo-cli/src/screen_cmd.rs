@@ -89,14 +89,9 @@ pub enum GlobalModel {
     Lumped,
 }
 
-/// One model run of the screening: the closed circulation to its periodic state, its eight waveforms.
-fn screened_run(
-    net: &Network,
-    physics: &SolverOptions,
-    args: &ScreenArgs,
-    p: &Parameters,
-) -> Result<ScreenedWaveforms, String> {
-    let sim = Simulation::builder(net)
+/// The closed circulation at `p` with the command's physics and run control, ready to run.
+fn simulation(net: &Network, physics: &SolverOptions, args: &ScreenArgs, p: &Parameters) -> Result<Simulation, String> {
+    Simulation::builder(net)
         .parameters(p.clone())
         .friction(physics.friction)
         .wall(physics.wall)
@@ -106,7 +101,17 @@ fn screened_run(
         .beats(args.beats)
         .tolerance(args.tolerance)
         .build()
-        .map_err(|e| flag_error(&e))?;
+        .map_err(|e| flag_error(&e))
+}
+
+/// One model run of the screening: the closed circulation to its periodic state, its eight waveforms.
+fn screened_run(
+    net: &Network,
+    physics: &SolverOptions,
+    args: &ScreenArgs,
+    p: &Parameters,
+) -> Result<ScreenedWaveforms, String> {
+    let sim = simulation(net, physics, args, p)?;
     let dt = sim.model().options.sample_interval_s;
     let r = sim.run().map_err(|e| e.to_string())?;
     if !r.run.converged {
@@ -351,17 +356,7 @@ fn global_distributed_run(
     args: &ScreenArgs,
     p: &Parameters,
 ) -> Result<Vec<f64>, String> {
-    let sim = Simulation::builder(net)
-        .parameters(p.clone())
-        .friction(physics.friction)
-        .wall(physics.wall)
-        .creep_reference(physics.creep_reference)
-        .memory(physics.memory)
-        .cfl(args.cfl)
-        .beats(args.beats)
-        .tolerance(args.tolerance)
-        .build()
-        .map_err(|e| flag_error(&e))?;
+    let sim = simulation(net, physics, args, p)?;
     let dt = sim.model().options.sample_interval_s;
     let r = sim.run().map_err(|e| e.to_string())?;
     let mut out = Vec::new();

@@ -303,10 +303,7 @@ where
         jobs.push(Some((k, lo)));
         jobs.push(Some((k, hi)));
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.threads)
-        .build()
-        .map_err(|e| ScreeningError::Pool(e.to_string()))?;
+    let pool = worker_pool(options.threads)?;
     let outputs: Vec<Result<ScreenedWaveforms, String>> = pool.install(|| {
         jobs.par_iter()
             .map(|job| {
@@ -397,6 +394,14 @@ where
         parameters[k].rank = r + 1;
     }
     Ok(ParameterScreening { sites: sites.to_vec(), fraction_of_range: fraction, parameters, runs: jobs.len() })
+}
+
+/// A pool of `threads` workers for the runs.
+fn worker_pool(threads: usize) -> Result<rayon::ThreadPool, ScreeningError> {
+    if threads == 0 {
+        return Err(ScreeningError::Threads(0));
+    }
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| ScreeningError::Pool(e.to_string()))
 }
 
 /// Spearman's rank correlation of two samples (average ranks for ties); NaN if fewer than two or either constant.
@@ -502,7 +507,8 @@ pub fn sampled_interval(info: &ParameterInfo, nominal: f64, span: f64) -> (f64, 
 }
 
 /// First-order and total Sobol indices of `run`'s outputs (named `outputs`, one value each per run, NaN where a run
-/// has no value) over the parameters' whole ranges: a Saltelli design mapped linearly onto the ranges, every point
+/// has no value) over the parameters' ranges (or `options.span` of each around nominal, [`sampled_interval`]): a
+/// Saltelli design mapped linearly onto them, every point
 /// run from `nominal` with the point's values set, in parallel. `progress` is called once per finished run.
 pub fn global_sensitivity<F>(
     nominal: &Parameters,
@@ -528,10 +534,7 @@ where
     let k = options.parameters.len();
     let design =
         SaltelliDesign::new(k, options.base_rows, options.seed).map_err(|e| ScreeningError::Design(e.to_string()))?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.threads)
-        .build()
-        .map_err(|e| ScreeningError::Pool(e.to_string()))?;
+    let pool = worker_pool(options.threads)?;
     let points: Vec<&[f64]> = design.points().collect();
     let results: Vec<Result<Vec<f64>, String>> = pool.install(|| {
         points

@@ -571,3 +571,16 @@ pub fn run_all() -> Vec<CaseResult> {
     }
     out
 }
+
+/// A flow ramped from 0 to `q` ml/s over 0.2 s, then held (a 10 s period, held to its last sample: the runs stop
+/// at 3 s).
+pub(crate) fn constant_inflow(q: f64) -> InletDescription {
+    InletDescription {
+        kind: InletKind::Flow,
+        segment: 1,
+        period_s: 10.0,
+        time_s: vec![0.0, 0.2, 9.9],
+        flow_ml_s: vec![0.0, q, q],
+        interpolation: Default::default(),
+    }
+}

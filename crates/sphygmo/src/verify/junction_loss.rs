@@ -33,9 +33,9 @@
 //! constants, the sign conventions, the Newton solution and the coupling to the branches), not the physics of
 //! Wolf's and Pedley's correlations themselves.
 
-use super::cases::{tube_network, wave_options, Tube, MATCHED};
+use super::cases::{constant_inflow, tube_network, wave_options, Tube, MATCHED};
 use super::CaseResult;
-use crate::network::{InletDescription, InletKind, Network};
+use crate::network::Network;
 use crate::solver::{Model, Parameters, Solver, SolverError};
 use crate::units::DYN_CM2_PER_MMHG;
 
@@ -70,19 +70,6 @@ pub fn junction_network(kc: [f64; 2]) -> Network {
     // The inflow is replaced per run; a placeholder here.
     d.inlet = Some(constant_inflow(1.0));
     Network::new(d).expect("a valid junction")
-}
-
-/// A flow ramped from 0 to `q` ml/s over 0.2 s, then held (a 10 s period, held to its last sample: the runs stop
-/// at 3 s).
-fn constant_inflow(q: f64) -> InletDescription {
-    InletDescription {
-        kind: InletKind::Flow,
-        segment: 1,
-        period_s: 10.0,
-        time_s: vec![0.0, 0.2, 9.9],
-        flow_ml_s: vec![0.0, q, q],
-        interpolation: Default::default(),
-    }
 }
 
 /// The steady end states: (P mmHg·DYN, U, A) of the parent's end and of each daughter's first node, in CGS.

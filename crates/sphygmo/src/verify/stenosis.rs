@@ -14,9 +14,9 @@
 //! for the report, the law at the beat-mean flow (smaller: |Q|Q is convex), the distal carotid's mean pressure and
 //! flow with and without the stenosis.
 
-use super::cases::{tube_network, wave_options, Tube, MATCHED};
+use super::cases::{constant_inflow, tube_network, wave_options, Tube, MATCHED};
 use super::CaseResult;
-use crate::network::{standard_case_description, InletDescription, InletKind, Lesion, LesionKind, Network};
+use crate::network::{standard_case_description, Lesion, LesionKind, Network};
 use crate::solver::{Model, Parameters, Probe, Solver, SolverError, SolverOptions};
 use crate::units::DYN_CM2_PER_MMHG;
 
@@ -62,17 +62,6 @@ pub fn stenosis_tube(reduction: f64) -> Network {
     d.segments[0].lesions = vec![stenosis(0.5 * LENGTH, STENOSIS_LENGTH_CM, reduction)];
     d.inlet = Some(constant_inflow(1.0));
     Network::new(d).expect("a valid stenosed tube")
-}
-
-fn constant_inflow(q: f64) -> InletDescription {
-    InletDescription {
-        kind: InletKind::Flow,
-        segment: 1,
-        period_s: 10.0,
-        time_s: vec![0.0, 0.2, 9.9],
-        flow_ml_s: vec![0.0, q, q],
-        interpolation: Default::default(),
-    }
 }
 
 /// (P, U, A) in CGS of the proximal part's end node and the distal part's first node at steady state under a
