@@ -69,11 +69,11 @@ def test_all_27_parameters_of_table_4_1_are_settable():
     assert by["omega"]["unit"] == "%" and by["viscosity"]["unit"] == "cP" and by["kc"]["unit"] == ""
     net = sphygmo.Network.standard()
     base = net.simulate(tolerance=0.02).summary
-    r = net.simulate(tolerance=0.02, r_pa=0.2, c_v=60.0, viscosity=6.0, kc=1.0, tau_wk=0.5, splanchnic_scale=0.5)
-    s = r.summary
+    s = net.simulate(tolerance=0.02, r_pa=0.2, c_v=60.0, viscosity=6.0, kc=1.0, tau_wk=0.5).summary
     assert len(s["parameters"]) == 27
-    assert s["parameters"]["r_pa"] == 0.2 and s["parameters"]["kc"] == 1.0
+    assert s["parameters"]["r_pa"] == 0.2 and s["parameters"]["kc"] == 1.0 and s["parameters"]["viscosity"] == 6.0
     # Closing part of the splanchnic beds raises the peripheral resistance, so the mean pressure.
+    s = net.simulate(tolerance=0.02, splanchnic_scale=0.5).summary
     assert s["sites"]["aortic root"]["mean_mmhg"] > base["sites"]["aortic root"]["mean_mmhg"]
     with pytest.raises(sphygmo.ParameterError, match="kc = 2 is outside its allowed range"):
         net.simulate(kc=2.0)
