@@ -18,7 +18,7 @@ use sphygmo::estimate::screening::{
 use sphygmo::estimate::{SobolIndices, SobolOptions};
 use sphygmo::lumped::{LumpedModel, LumpedOptions};
 use sphygmo::network::Network;
-use sphygmo::solver::{Parameters, SolverOptions};
+use sphygmo::solver::{Parameters, PeriodicWaveform, SolverOptions};
 use sphygmo::Simulation;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -134,6 +134,8 @@ pub fn run(args: ScreenArgs) -> Result<ExitCode> {
     let (nominal, _) = reduced_parameters_from(&net, &args.set, false, args.physics.preset.preset())?;
     let mut physics = SolverOptions::default();
     args.physics.apply(&mut physics, &net)?;
+    let sites: Vec<&str> = THESIS_SCREENING_SITES.iter().map(|s| s.site).collect();
+    require_sites(&net, &sites)?;
     let out = args.out.as_deref().map(OutputSet::prepare).transpose()?;
 
     let options = ScreeningOptions { fraction_of_range: args.step, threads: args.threads, ..Default::default() };
@@ -367,30 +369,39 @@ fn global_distributed_run(
     Ok(out)
 }
 
-/// The 0-D closed circulation at one point: the six features of its aortic root pulse, resampled every 1 ms.
+/// The 0-D closed circulation at one point: the six features of its aortic root pulse, read every 1 ms.
 fn global_lumped_run(net: &Network, p: &Parameters) -> Result<Vec<f64>, String> {
     let mut m = LumpedModel::new(net, p).map_err(|e| e.to_string())?;
     let options = LumpedOptions { steady_tolerance: 1e-3, max_beats: 200, ..LumpedOptions::default() };
     let r = m.run_to_steady_state(&options).map_err(|e| e.to_string())?;
-    let (t, y) = (&r.beat.time_s, &r.beat.root_pressure_mmhg);
     let period = 60.0 / p.hr_bpm();
+    // The beat is sampled at the solver's step ends; the samples inside the period make one periodic waveform.
+    let (times, values): (Vec<f64>, Vec<f64>) = r
+        .beat
+        .time_s
+        .iter()
+        .zip(&r.beat.root_pressure_mmhg)
+        .filter(|(t, _)| **t < period)
+        .map(|(&t, &y)| (t, y))
+        .unzip();
+    let beat = PeriodicWaveform::new(period, times, values).map_err(|e| format!("the lumped beat: {e}"))?;
     let dt = 1e-3;
-    let n = (period / dt).floor() as usize;
-    let mut k = 0;
-    let uniform: Vec<f64> = (0..n)
-        .map(|j| {
-            let tj = j as f64 * dt;
-            while k + 2 < t.len() && t[k + 1] < tj {
-                k += 1;
-            }
-            let w = ((tj - t[k]) / (t[k + 1] - t[k]).max(1e-12)).clamp(0.0, 1.0);
-            (1.0 - w) * y[k] + w * y[k + 1]
-        })
-        .collect();
-    if t.len() < 2 {
-        return Err("the lumped beat is empty".into());
-    }
+    let uniform: Vec<f64> = (0..(period / dt).floor() as usize).map(|j| beat.at(j as f64 * dt)).collect();
     Ok(feature_values(&uniform, dt))
+}
+
+/// The sites a command reads, checked before any run: a network without them is refused by name.
+fn require_sites(net: &Network, sites: &[&str]) -> Result<()> {
+    let have: Vec<String> = net.site_probes().into_iter().map(|p| p.name).collect();
+    let missing: Vec<&str> = sites.iter().copied().filter(|s| !have.iter().any(|h| h == s)).collect();
+    if !missing.is_empty() {
+        bail!(
+            "the network has no site named {} (it has: {}); the screening reads the standard case's sites",
+            missing.join(", "),
+            have.join(", ")
+        );
+    }
+    Ok(())
 }
 
 fn run_global(args: ScreenArgs) -> Result<ExitCode> {
@@ -410,6 +421,13 @@ fn run_global(args: ScreenArgs) -> Result<ExitCode> {
     let (nominal, _) = reduced_parameters_from(&net, &args.set, false, args.physics.preset.preset())?;
     let mut physics = SolverOptions::default();
     args.physics.apply(&mut physics, &net)?;
+    match args.model {
+        GlobalModel::Distributed => require_sites(&net, &GLOBAL_SITES)?,
+        // The 0-D model needs a heart and a loop: one run at nominal says so before thousands.
+        GlobalModel::Lumped => {
+            global_lumped_run(&net, &nominal).map_err(|e| anyhow::anyhow!("the lumped model cannot run: {e}"))?;
+        }
+    }
     let out = args.out.as_deref().map(OutputSet::prepare).transpose()?;
     let sites: Vec<&str> = match args.model {
         GlobalModel::Distributed => GLOBAL_SITES.to_vec(),
@@ -518,29 +536,16 @@ fn run_global(args: ScreenArgs) -> Result<ExitCode> {
 fn identifiability(g: &GlobalSensitivity, site: &str) -> (Vec<&'static str>, Vec<&'static str>) {
     let at_site: Vec<&SobolIndices> =
         g.outputs.iter().filter(|o| o.output.starts_with(site)).filter_map(|o| o.indices.as_ref().ok()).collect();
-    g.parameters.iter().enumerate().partition_map(|(k, name)| {
-        let best = at_site.iter().map(|s| s.total[k].estimate).fold(f64::NEG_INFINITY, f64::max);
-        (best >= IDENTIFIABLE_TOTAL_INDEX, *name)
-    })
-}
-
-trait PartitionMap<T> {
-    fn partition_map(self, f: impl FnMut(T) -> (bool, &'static str)) -> (Vec<&'static str>, Vec<&'static str>);
-}
-
-impl<T, I: Iterator<Item = T>> PartitionMap<T> for I {
-    fn partition_map(self, mut f: impl FnMut(T) -> (bool, &'static str)) -> (Vec<&'static str>, Vec<&'static str>) {
-        let (mut yes, mut no) = (Vec::new(), Vec::new());
-        for x in self {
-            let (keep, name) = f(x);
-            if keep {
-                yes.push(name)
-            } else {
-                no.push(name)
-            }
+    let carried = |k: usize| at_site.iter().any(|s| s.total[k].estimate >= IDENTIFIABLE_TOTAL_INDEX);
+    let (mut yes, mut no) = (Vec::new(), Vec::new());
+    for (k, &name) in g.parameters.iter().enumerate() {
+        if carried(k) {
+            yes.push(name)
+        } else {
+            no.push(name)
         }
-        (yes, no)
     }
+    (yes, no)
 }
 
 fn global_table(

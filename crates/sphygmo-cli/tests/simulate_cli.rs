@@ -508,3 +508,15 @@ fn screen_global_gives_sobol_indices_with_intervals() {
     let split = v["influential"].as_array().unwrap().len() + v["not_influential"].as_array().unwrap().len();
     assert_eq!(split, 27);
 }
+
+#[test]
+fn screen_refuses_a_network_without_the_sites_it_reads_before_any_run() {
+    let net = fixture("y-bifurcation.toml");
+    for extra in [&[][..], &["--global"][..]] {
+        let mut args = vec!["screen", "--network", net.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let out = sphygmo(&args);
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && e.contains("the network has no site named") && !e.contains("panicked"), "{e}");
+    }
+}

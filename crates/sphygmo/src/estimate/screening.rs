@@ -18,7 +18,7 @@
 //! circulation the caller builds, in parallel, and tests can hand it an analytic model.
 
 use super::sensitivity::{scale, sobol_indices_multi, SaltelliDesign, SobolIndices, SobolOptions};
-use crate::solver::{ParameterInfo, Parameters, Recording, PARAMETERS};
+use crate::solver::{ParameterInfo, Parameters, PeriodicWaveform, Recording, PARAMETERS};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -166,33 +166,23 @@ pub fn screened_waveforms(
 }
 
 /// One periodic beat (samples at t = k·dt from the beat's start) at `n` points of dimensionless time t/T = j/n,
-/// linearly interpolated; past the last sample it interpolates towards the first (the beat is periodic). Empty
-/// input, or a period or interval that is not positive, gives an empty output.
+/// read by [`PeriodicWaveform`]'s linear interpolation (past the last sample towards the next beat's first).
+/// Samples at or past the period are left out; a beat that cannot be read (empty, not finite, a period or
+/// interval that is not positive) gives an empty output.
 pub fn dimensionless_beat(beat: &[f64], sample_interval_s: f64, period_s: f64, n: usize) -> Vec<f64> {
-    let m = beat.len();
-    if m == 0 || !(sample_interval_s > 0.0 && period_s > 0.0) {
+    if !(sample_interval_s > 0.0 && period_s > 0.0) {
         return Vec::new();
     }
-    (0..n)
-        .map(|j| {
-            let t = j as f64 * period_s / n as f64;
-            let x = t / sample_interval_s;
-            let k = (x.floor() as usize).min(m - 1);
-            if k + 1 < m {
-                let w = x - k as f64;
-                (1.0 - w) * beat[k] + w * beat[k + 1]
-            } else {
-                // Between the last sample and the next beat's first (at t = period).
-                let t_last = k as f64 * sample_interval_s;
-                let w = ((t - t_last) / (period_s - t_last)).clamp(0.0, 1.0);
-                if period_s > t_last {
-                    (1.0 - w) * beat[k] + w * beat[0]
-                } else {
-                    beat[k]
-                }
-            }
-        })
-        .collect()
+    let (times, values): (Vec<f64>, Vec<f64>) = beat
+        .iter()
+        .enumerate()
+        .map(|(k, &v)| (k as f64 * sample_interval_s, v))
+        .take_while(|&(t, _)| t < period_s)
+        .unzip();
+    match PeriodicWaveform::new(period_s, times, values) {
+        Ok(w) => (0..n).map(|j| w.at(j as f64 * period_s / n as f64)).collect(),
+        Err(_) => Vec::new(),
+    }
 }
 
 /// The two errors of one waveform against the standard's.
