@@ -6,6 +6,8 @@
 //! - [`library`]: the reduced distributed model run at every kept point, one steady beat per site and its
 //!   features (Section 4.4), with its versioned JSON format.
 //! - [`pulse`]: the estimate from one measured pressure pulse, end to end, with every warning;
+//! - [`posterior`]: the uncertainty of an estimate: posterior medians, 90 % credible intervals, correlations and
+//!   trade-offs, and a verdict per parameter (issue #16).
 //! - [`shepard`]: Renka's modified quadratic Shepard interpolation in n dimensions, the surrogates of Section 4.5.2.
 //! - [`inversion`]: one surrogate per pulse feature, and the bounded minimization of the relative feature misfit
 //!   (5.1) with any parameters fixed (Section 4.5.3); the non-dimensionalization (4.3.1)–(4.3.5).
@@ -18,6 +20,7 @@
 
 pub mod inversion;
 pub mod library;
+pub mod posterior;
 pub mod pulse;
 pub mod screening;
 pub mod selftest;

@@ -64,6 +64,8 @@ pub struct PulseEstimate {
     pub pulse: FeatureSet,
     /// Library runs the surrogates were built from.
     pub library_runs: usize,
+    /// The posterior of the free parameters (issue #16), at the patient's scale; None where it was not sampled.
+    pub posterior: Option<super::posterior::Posterior>,
     pub warnings: Vec<PulseWarning>,
 }
 
@@ -142,5 +144,14 @@ pub fn estimate_from_pulse(
         Some((patient, model)) => model.point_to(&estimate.point, patient),
         None => estimate.point,
     };
-    Ok(PulseEstimate { point, estimate, fixed, measured, pulse, library_runs: surrogates.runs(), warnings })
+    Ok(PulseEstimate {
+        point,
+        estimate,
+        fixed,
+        measured,
+        pulse,
+        library_runs: surrogates.runs(),
+        posterior: None,
+        warnings,
+    })
 }
