@@ -237,6 +237,7 @@ pub fn estimate(
         scaling,
         shepard: ShepardOptions { nq: None, nw: None },
         inversion: InversionOptions { starts: r.starts, ..InversionOptions::default() },
+        posterior: None,
     };
     let result = estimate_from_pulse(library, pressure, dt, &request).map_err(|e| match e {
         EstimationError::Pulse(_) => because(Kind::Analysis, "estimate: cannot read the pulse features")(&e),

@@ -18,7 +18,9 @@ use crate::waveform_csv::Waveforms;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use sphygmo::estimate::inversion::{EstimationError, Feature, InversionOptions, Scaling, THESIS_FEATURES};
-use sphygmo::estimate::pulse::{estimate_from_pulse, PulseRequest, PulseWarning, WarningSubject};
+use sphygmo::estimate::mcmc::SamplerOptions;
+use sphygmo::estimate::posterior::Posterior;
+use sphygmo::estimate::pulse::{estimate_from_pulse, PosteriorRequest, PulseRequest, PulseWarning, WarningSubject};
 use sphygmo::estimate::shepard::ShepardOptions;
 use sphygmo::estimate::{Axis, EstimationPoint};
 use std::fmt::Write as _;
@@ -97,6 +99,16 @@ pub struct EstimationArgs {
     /// Nodes within each Shepard radius of influence (N_w); default 54.
     #[arg(long, value_name = "N")]
     pub nw: Option<usize>,
+    /// Skip the posterior (the 90 % credible intervals, correlations and verdicts): the point estimate only.
+    #[arg(long)]
+    pub no_intervals: bool,
+    /// Steps of the posterior's ensemble sampler kept after its burn-in (of a third as many), each moving every
+    /// walker (4 per free parameter) once.
+    #[arg(long, default_value_t = 1500, value_name = "N")]
+    pub sampler_steps: usize,
+    /// Seed of the posterior's sampler.
+    #[arg(long, default_value_t = 1, value_name = "S")]
+    pub sampler_seed: u64,
 }
 
 impl EstimationArgs {
@@ -116,6 +128,24 @@ impl EstimationArgs {
             out.push(feature);
         }
         Ok(out)
+    }
+
+    /// The posterior's request, with the library's calibrated model discrepancy per feature if there is one; None
+    /// under --no-intervals.
+    pub fn posterior(&self, discrepancy: Option<Vec<f64>>) -> Result<Option<PosteriorRequest>> {
+        if self.no_intervals {
+            return Ok(None);
+        }
+        if !(100..=100_000).contains(&self.sampler_steps) {
+            bail!("--sampler-steps must lie in 100..=100000, got {}", self.sampler_steps);
+        }
+        let sampler = SamplerOptions {
+            steps: self.sampler_steps,
+            burn_in: self.sampler_steps.div_ceil(3),
+            seed: self.sampler_seed,
+            ..SamplerOptions::default()
+        };
+        Ok(Some(PosteriorRequest { sampler, discrepancy }))
     }
 
     pub fn shepard(&self) -> ShepardOptions {
@@ -156,6 +186,85 @@ fn parse_fixed(specs: &[String]) -> Result<[Option<f64>; 6]> {
         fixed[axis.index()] = Some(v);
     }
     Ok(fixed)
+}
+
+/// The posterior as printed: per free parameter its median and 90 % credible interval in clinical units, the
+/// interval's width as a fraction of the parameter's range and the verdict; then the trade-offs.
+fn write_posterior(s: &mut String, post: &Posterior) {
+    let _ = writeln!(
+        s,
+        "posterior ({} samples): {:<16} {:>10} {:>23}  {:>7}  verdict",
+        post.samples, "parameter", "median", "90 % credible interval", "width"
+    );
+    for q in &post.parameters {
+        let a = q.axis;
+        let interval = format!("{:.3} – {:.3}", a.to_clinical(q.lo90), a.to_clinical(q.hi90));
+        let _ = writeln!(
+            s,
+            "  {:<16} {:>10.3} {interval:>23} {:>4.0} %  {}  ({})",
+            a.short_name(),
+            a.to_clinical(q.median),
+            100.0 * q.width_fraction,
+            q.verdict.words(),
+            a.clinical_unit()
+        );
+    }
+    if post.trade_offs.is_empty() {
+        let _ = writeln!(s, "no trade-off: no two free parameters correlate by 0.5 or more in the posterior");
+    }
+    for t in &post.trade_offs {
+        let how = if t.correlation > 0.0 { "rise together" } else { "trade against each other" };
+        let _ = writeln!(
+            s,
+            "trade-off: {} and {} {how} (posterior correlation {:+.2}): the pulse fixes a combination of them",
+            t.a.short_name(),
+            t.b.short_name(),
+            t.correlation
+        );
+    }
+}
+
+/// The posterior in `estimate --json`: the correlation matrix (free parameters in order), the trade-offs, the
+/// likelihood's relative standard deviations per feature by source, and the sampler's diagnostics.
+fn posterior_json(
+    post: &Posterior,
+    sampling: Option<&sphygmo::estimate::pulse::PosteriorSampling>,
+    features: &[Feature],
+) -> serde_json::Value {
+    let names: Vec<&str> = post.parameters.iter().map(|q| q.axis.short_name()).collect();
+    let mut out = serde_json::json!({
+        "samples": post.samples,
+        "free": names,
+        "correlation": post.correlation,
+        "trade_offs": post.trade_offs.iter().map(|t| serde_json::json!({
+            "a": t.a.short_name(), "b": t.b.short_name(), "correlation": t.correlation
+        })).collect::<Vec<_>>(),
+    });
+    if let Some(sm) = sampling {
+        let d = &sm.diagnostics;
+        out["likelihood_relative_sigma"] = features
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                serde_json::json!({
+                    "feature": f.name(),
+                    "noise": sm.noise[i],
+                    "surrogate": sm.surrogate[i],
+                    "discrepancy": sm.discrepancy.as_ref().map(|v| v[i]),
+                })
+            })
+            .collect::<Vec<_>>()
+            .into();
+        out["sampler"] = serde_json::json!({
+            "walkers": d.walkers, "steps": d.steps, "burn_in": d.burn_in,
+            "acceptance_fraction": d.acceptance_fraction,
+            "autocorrelation_steps": d.autocorrelation_steps,
+            "effective_samples": d.effective_samples,
+            "split_r_hat": d.split_r_hat,
+            "mixed": d.mixed(),
+        });
+    }
+    out
 }
 
 /// One line per parameter: name, value in clinical units ([`Axis::to_clinical`]), unit.
@@ -206,6 +315,7 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
         scaling,
         shepard: args.common.shepard(),
         inversion: args.common.inversion()?,
+        posterior: args.common.posterior(None)?,
     };
     let result = estimate_from_pulse(&library, &pressure, sampling.dt, &request).map_err(|e| match e {
         EstimationError::Pulse(_) => anyhow::Error::new(e)
@@ -241,10 +351,19 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
         let params: serde_json::Map<String, serde_json::Value> = result
             .clinical_parameters()
             .into_iter()
-            .map(|(name, value, unit, fixed)| {
-                (name.to_string(), serde_json::json!({"value": value, "unit": unit, "fixed": fixed}))
+            .zip(Axis::ALL)
+            .map(|((name, value, unit, fixed), axis)| {
+                let mut p = serde_json::json!({"value": value, "unit": unit, "fixed": fixed});
+                if let Some(q) = result.posterior.as_ref().and_then(|post| post.parameter(axis)) {
+                    p["median"] = axis.to_clinical(q.median).into();
+                    p["lo90"] = axis.to_clinical(q.lo90).into();
+                    p["hi90"] = axis.to_clinical(q.hi90).into();
+                    p["interval_fraction_of_range"] = q.width_fraction.into();
+                    p["verdict"] = serde_json::to_value(q.verdict)?;
+                }
+                Ok((name.to_string(), p))
             })
-            .collect();
+            .collect::<Result<_>>()?;
         let feats: Vec<serde_json::Value> = features
             .iter()
             .zip(measured)
@@ -261,6 +380,7 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
             "misfit": estimate.misfit,
             "model_scale": scaling.is_some(),
             "library_runs": result.library_runs,
+            "posterior": result.posterior.as_ref().map(|post| posterior_json(post, result.sampling.as_ref(), &features)),
             "warnings": warnings
                 .iter()
                 .map(|w| serde_json::json!({"kind": w.kind, "message": w.message}))
@@ -287,6 +407,9 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
     for (k, (name, v, unit)) in describe_point(&point).into_iter().enumerate() {
         let tag = if fixed[k].is_some() { "  (fixed)" } else { "" };
         let _ = writeln!(s, "{name:<34} {v:>10.3}  {unit}{tag}");
+    }
+    if let Some(post) = &result.posterior {
+        write_posterior(&mut s, post);
     }
     let _ = writeln!(s, "{:<22} {:>12} {:>12} {:>9}", "feature", "measured", "surrogate", "rel. err");
     for ((f, m), p) in features.iter().zip(measured).zip(&estimate.predicted) {

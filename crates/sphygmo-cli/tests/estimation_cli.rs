@@ -132,7 +132,13 @@ fn estimate_and_selftest_run_on_a_library_and_report_clearly() {
     let o = sphygmo(&["estimate", "--library", l, "--waveform", w, "--site", "radial"]);
     let (stdout, stderr) = text(&o);
     assert!(o.status.success(), "{stderr}");
-    for needle in ["heart rate", "end-diastolic volume EDV", "systemic vascular resistance SVR", "misfit (5.1)"] {
+    for needle in [
+        "heart rate",
+        "end-diastolic volume EDV",
+        "systemic vascular resistance SVR",
+        "misfit (5.1)",
+        "90 % credible interval",
+    ] {
         assert!(stdout.contains(needle), "{needle}: {stdout}");
     }
     let o = sphygmo(&["estimate", "--library", l, "--waveform", w, "--fix", "cvp=5,hr=72", "--json"]);
@@ -142,6 +148,25 @@ fn estimate_and_selftest_run_on_a_library_and_report_clearly() {
     assert_eq!(v["parameters"]["cvp"]["value"], 5.0);
     assert_eq!(v["parameters"]["hr"]["fixed"], true);
     assert!(v["misfit"].as_f64().unwrap().is_finite());
+    // Issue #16: each free parameter carries its posterior median and 90 % interval in its own unit, and a
+    // verdict; a fixed one carries none.
+    for (name, p) in v["parameters"].as_object().unwrap() {
+        if p["fixed"] == true {
+            assert!(p.get("median").is_none() && p.get("verdict").is_none(), "{name}: {p}");
+            continue;
+        }
+        let (lo, median, hi) = (p["lo90"].as_f64().unwrap(), p["median"].as_f64().unwrap(), p["hi90"].as_f64().unwrap());
+        assert!(lo <= median && median <= hi && lo < hi, "{name}: {p}");
+        let verdict = p["verdict"].as_str().unwrap();
+        assert!(["determined", "weakly_determined", "not_determined"].contains(&verdict), "{name}: {p}");
+    }
+    assert_eq!(v["posterior"]["free"].as_array().unwrap().len(), 4, "{}", v["posterior"]);
+    assert_eq!(v["posterior"]["correlation"].as_array().unwrap().len(), 4);
+    assert!(warning_kinds(&stdout).contains(&"no_discrepancy".to_string()), "{stdout}");
+    let o = sphygmo(&["estimate", "--library", l, "--waveform", w, "--fix", "cvp=5,hr=72", "--json", "--no-intervals"]);
+    let bare: serde_json::Value = serde_json::from_str(&text(&o).0).unwrap();
+    assert!(bare["parameters"]["edv"].get("median").is_none() && bare["posterior"].is_null(), "{bare}");
+    assert_eq!(bare["parameters"]["edv"]["value"], v["parameters"]["edv"]["value"], "the point estimate is the same");
     // Ω in %, Elv,max in mmHg/ml, in and out; the old elv_max_dyn_cm5 in dyn/cm⁵; a fraction for Ω refused.
     assert_eq!(v["parameters"]["omega"]["unit"], "%");
     assert_eq!(v["parameters"]["elv_max"]["unit"], "mmHg/ml");

@@ -11,7 +11,7 @@
 use rayon::prelude::*;
 use sphygmo::estimate::inversion::{InversionOptions, THESIS_FEATURES};
 use sphygmo::estimate::library::{plan, Library, LibraryPhysics};
-use sphygmo::estimate::pulse::{estimate_from_pulse, PulseRequest};
+use sphygmo::estimate::pulse::{estimate_from_pulse, PosteriorRequest, PulseRequest};
 use sphygmo::estimate::shepard::ShepardOptions;
 use sphygmo::estimate::{Axis, ParameterSpace, ScreeningCriteria};
 use sphygmo::solver::SolverOptions;
@@ -56,13 +56,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         scaling: None,
         shepard: ShepardOptions::default(),
         inversion: InversionOptions::default(),
+        posterior: Some(PosteriorRequest::default()),
     };
     let result = estimate_from_pulse(&library, &pulse, dt, &request)?;
-    println!("{:<10} {:>10} {:>10}  unit", "parameter", "true", "estimate");
+    println!("{:<10} {:>10} {:>10} {:>23}  unit", "parameter", "true", "estimate", "90 % credible interval");
     let true_values = [80.0, 5.0, 80.0, 42.0, 6.0, 1.1];
     for (axis, truth) in Axis::ALL.iter().zip(true_values) {
         let estimate = axis.to_clinical(result.point.get(*axis));
-        println!("{:<10} {truth:>10.3} {estimate:>10.3}  {}", axis.short_name(), axis.clinical_unit());
+        let interval = match result.posterior.as_ref().and_then(|p| p.parameter(*axis)) {
+            Some(q) => format!("{:.3} – {:.3}", axis.to_clinical(q.lo90), axis.to_clinical(q.hi90)),
+            None => "(fixed)".to_string(),
+        };
+        println!("{:<10} {truth:>10.3} {estimate:>10.3} {interval:>23}  {}", axis.short_name(), axis.clinical_unit());
     }
     println!("misfit (5.1) {:.3e} from {} library runs", result.estimate.misfit, result.library_runs);
     for w in &result.warnings {

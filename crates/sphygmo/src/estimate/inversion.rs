@@ -178,6 +178,9 @@ pub enum EstimationError {
     InvalidScaling { what: &'static str, value: f64, why: &'static str },
     #[error("no start point has a finite misfit: the measured features lie outside what the library spans")]
     NoStart,
+    /// The posterior sampler's options, likelihood or start (issue #16).
+    #[error(transparent)]
+    Sampler(#[from] super::mcmc::SamplerError),
 }
 
 /// A measured feature may lie this fraction of the library's range of that feature outside it before it is named.
@@ -475,30 +478,9 @@ pub fn invert(
     options: &InversionOptions,
 ) -> Result<Estimate, EstimationError> {
     let nf = surrogates.features.len();
-    if measured.len() != nf {
-        return Err(EstimationError::FeatureCount { got: measured.len(), expected: nf });
-    }
-    for (&feature, &value) in surrogates.features.iter().zip(measured) {
-        if !(value.is_finite() && value != 0.0) {
-            return Err(EstimationError::BadFeature { feature, value });
-        }
-    }
     let space = &surrogates.space;
-    let mut fixed_x = [None; 6];
-    for (k, f) in fixed.iter().enumerate() {
-        if let Some(v) = *f {
-            let axis = Axis::ALL[k];
-            let (min, max) = space.range(axis);
-            if !(v.is_finite() && (min..=max).contains(&v)) {
-                return Err(EstimationError::FixedOutOfRange { axis, value: v, min, max });
-            }
-            fixed_x[k] = Some((v - min) / (max - min));
-        }
-    }
+    let fixed_x = checked_inputs(space, &surrogates.features, measured, fixed)?;
     let free: Vec<usize> = (0..6).filter(|&k| fixed_x[k].is_none()).collect();
-    if free.is_empty() {
-        return Err(EstimationError::NothingFree);
-    }
     let mut scratch = vec![0.0; nf];
     let mut evaluations = 0;
     let full = |y: &[f64]| -> ([f64; 6], f64) {
@@ -570,6 +552,40 @@ pub fn invert(
         }
     }));
     Ok(Estimate { point, misfit, predicted, evaluations })
+}
+
+/// The measured features checked (one per feature, finite, non-zero) and the fixed values checked (inside the
+/// space) and moved to the unit cube; at least one parameter must be free. Shared by [`invert`] and the posterior
+/// sampler ([`super::mcmc::sample_posterior`]).
+pub(crate) fn checked_inputs(
+    space: &ParameterSpace,
+    features: &[Feature],
+    measured: &[f64],
+    fixed: &[Option<f64>; 6],
+) -> Result<[Option<f64>; 6], EstimationError> {
+    if measured.len() != features.len() {
+        return Err(EstimationError::FeatureCount { got: measured.len(), expected: features.len() });
+    }
+    for (&feature, &value) in features.iter().zip(measured) {
+        if !(value.is_finite() && value != 0.0) {
+            return Err(EstimationError::BadFeature { feature, value });
+        }
+    }
+    let mut fixed_x = [None; 6];
+    for (k, f) in fixed.iter().enumerate() {
+        if let Some(v) = *f {
+            let axis = Axis::ALL[k];
+            let (min, max) = space.range(axis);
+            if !(v.is_finite() && (min..=max).contains(&v)) {
+                return Err(EstimationError::FixedOutOfRange { axis, value: v, min, max });
+            }
+            fixed_x[k] = Some((v - min) / (max - min));
+        }
+    }
+    if fixed_x.iter().all(Option::is_some) {
+        return Err(EstimationError::NothingFree);
+    }
+    Ok(fixed_x)
 }
 
 /// Nelder–Mead (reflection 1, expansion 2, contraction ½, shrink ½) from `x0` with edge `step`; returns the best

@@ -6,6 +6,7 @@
 //! - [`library`]: the reduced distributed model run at every kept point, one steady beat per site and its
 //!   features (Section 4.4), with its versioned JSON format.
 //! - [`pulse`]: the estimate from one measured pressure pulse, end to end, with every warning;
+//! - [`mcmc`]: the posterior over the surrogates sampled by the affine-invariant ensemble sampler (issue #16);
 //! - [`posterior`]: the uncertainty of an estimate: posterior medians, 90 % credible intervals, correlations and
 //!   trade-offs, and a verdict per parameter (issue #16).
 //! - [`shepard`]: Renka's modified quadratic Shepard interpolation in n dimensions, the surrogates of Section 4.5.2.
@@ -20,6 +21,7 @@
 
 pub mod inversion;
 pub mod library;
+pub mod mcmc;
 pub mod posterior;
 pub mod pulse;
 pub mod screening;

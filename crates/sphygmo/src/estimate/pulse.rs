@@ -4,6 +4,18 @@
 //! result ([`PulseWarning`]). `sphygmo estimate` and the Python package both call [`estimate_from_pulse`]; they only
 //! read the record and print.
 //!
+//! **Uncertainty** (issue #16, [`PosteriorRequest`]): after the inversion, the posterior of the free parameters is
+//! sampled over the same surrogates ([`super::mcmc::sample_posterior`], started at the Nelder–Mead estimate), with a
+//! Gaussian likelihood of the relative residuals whose variance per feature is the sum of three terms:
+//! - the measurement's noise: the standard error of the feature's mean over the record's beats, relative to it
+//!   (sample standard deviation over the beats / √n / |mean|), never below [`NOISE_FLOOR`] (a single declared
+//!   periodic beat, or beats identical to the digit, still carry the recording's calibration and sampling errors);
+//! - the surrogates' own error: their leave-one-out RMS relative error over the library
+//!   ([`Surrogates::leave_one_out_errors`]);
+//! - the model's discrepancy from the patient, measured on hold-out cases (`sphygmo library calibrate`), given by
+//!   the caller; without it the posterior is that of a patient the library's model describes exactly, and a warning
+//!   `no_discrepancy` says so.
+//!
 //! Units: the pulse in mmHg sampled every `dt` s; fixed values and the estimate in the space's units
 //! ([`crate::estimate::Axis::unit`]; E_lv,max in dyn/cm⁵).
 
@@ -12,6 +24,8 @@ use super::inversion::{
     InversionOptions, Scaling, Surrogates,
 };
 use super::library::Library;
+use super::mcmc::{sample_posterior, Likelihood, SamplerDiagnostics, SamplerOptions};
+use super::posterior::Posterior;
 use super::shepard::ShepardOptions;
 use super::EstimationPoint;
 use crate::analysis::beats::detect_beats;
@@ -31,6 +45,34 @@ pub struct PulseRequest {
     pub scaling: Option<(Scaling, Scaling)>,
     pub shepard: ShepardOptions,
     pub inversion: InversionOptions,
+    /// Sample the posterior after the inversion (None: the point estimate only).
+    pub posterior: Option<PosteriorRequest>,
+}
+
+/// The least relative noise of a measured feature in the likelihood: 0.5 %.
+pub const NOISE_FLOOR: f64 = 0.005;
+
+/// How to sample the posterior of an estimate (module doc).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PosteriorRequest {
+    pub sampler: SamplerOptions,
+    /// The model discrepancy per feature of the request, as a relative standard deviation; None: not calibrated.
+    pub discrepancy: Option<Vec<f64>>,
+}
+
+impl Default for PosteriorRequest {
+    fn default() -> Self {
+        PosteriorRequest { sampler: SamplerOptions::default(), discrepancy: None }
+    }
+}
+
+/// The likelihood's standard deviations per feature (relative), by source, and the sampler's diagnostics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PosteriorSampling {
+    pub noise: Vec<f64>,
+    pub surrogate: Vec<f64>,
+    pub discrepancy: Option<Vec<f64>>,
+    pub diagnostics: SamplerDiagnostics,
 }
 
 /// What a warning is about: the library, the measured pulse, or the fit.
@@ -65,7 +107,9 @@ pub struct PulseEstimate {
     /// Library runs the surrogates were built from.
     pub library_runs: usize,
     /// The posterior of the free parameters (issue #16), at the patient's scale; None where it was not sampled.
-    pub posterior: Option<super::posterior::Posterior>,
+    pub posterior: Option<Posterior>,
+    /// How the posterior was sampled; None where it was not.
+    pub sampling: Option<PosteriorSampling>,
     pub warnings: Vec<PulseWarning>,
 }
 
@@ -144,6 +188,59 @@ pub fn estimate_from_pulse(
         Some((patient, model)) => model.point_to(&estimate.point, patient),
         None => estimate.point,
     };
+    let (mut posterior, mut sampling) = (None, None);
+    if let Some(p) = &request.posterior {
+        let noise = relative_noise(&request.features, &pulse)?;
+        let surrogate = surrogates.leave_one_out_errors();
+        let discrepancy = p.discrepancy.clone();
+        if let Some(d) = &discrepancy {
+            if d.len() != request.features.len() {
+                return Err(super::mcmc::SamplerError::SigmaCount { got: d.len(), expected: request.features.len() }
+                    .into());
+            }
+        } else {
+            warnings.push(PulseWarning {
+                kind: "no_discrepancy",
+                subject: WarningSubject::Library,
+                message: "no model discrepancy is calibrated for this library (`sphygmo library calibrate`): the \
+                          intervals assume the patient is the library's model, and are too narrow for anyone else"
+                    .to_string(),
+            });
+        }
+        let likelihood = Likelihood::composed(&noise, &surrogate, discrepancy.as_deref().unwrap_or(&[]))?;
+        let sampled = sample_posterior(&surrogates, &measured, &fixed, &estimate.point, &likelihood, &p.sampler)?;
+        if !sampled.diagnostics.mixed() {
+            warnings.push(PulseWarning {
+                kind: "posterior_not_mixed",
+                subject: WarningSubject::Fit,
+                message: format!(
+                    "the posterior sampler has not mixed (largest split-R̂ {:.2}, fewest steps per autocorrelation \
+                     time {:.0}): its intervals are not to be trusted",
+                    sampled.diagnostics.split_r_hat.iter().fold(0.0f64, |m, &r| m.max(r)),
+                    sampled
+                        .diagnostics
+                        .autocorrelation_steps
+                        .iter()
+                        .map(|&tau| sampled.diagnostics.steps as f64 / tau)
+                        .fold(f64::INFINITY, f64::min)
+                ),
+            });
+        }
+        let mut summary = sampled.posterior;
+        if let Some((patient, model)) = &request.scaling {
+            // Each parameter's scale is a positive factor of its own (HR as 1/time, E_lv,max as pressure/volume, …):
+            // quantiles move with it, the correlations and the width as a fraction of the range do not.
+            let factor = model.point_to(&EstimationPoint::from_array([1.0; 6]), patient).to_array();
+            for q in &mut summary.parameters {
+                let f = factor[q.axis.index()];
+                q.median *= f;
+                q.lo90 *= f;
+                q.hi90 *= f;
+            }
+        }
+        posterior = Some(summary);
+        sampling = Some(PosteriorSampling { noise, surrogate, discrepancy, diagnostics: sampled.diagnostics });
+    }
     Ok(PulseEstimate {
         point,
         estimate,
@@ -151,7 +248,72 @@ pub fn estimate_from_pulse(
         measured,
         pulse,
         library_runs: surrogates.runs(),
-        posterior: None,
+        posterior,
+        sampling,
         warnings,
     })
+}
+
+/// The measurement's relative noise per feature: the standard error of the mean over the beats, relative to the
+/// mean, at least [`NOISE_FLOOR`] (module doc). Dimensionless, so the same at either scale.
+pub fn relative_noise(features: &[Feature], pulse: &FeatureSet) -> Result<Vec<f64>, EstimationError> {
+    let mean = feature_values(features, &pulse.mean)?;
+    let n = pulse.beats.len();
+    let mut noise = vec![NOISE_FLOOR; features.len()];
+    if n >= 2 {
+        let mut sum_sq = vec![0.0; features.len()];
+        for beat in &pulse.beats {
+            let values = feature_values(features, &beat.features)?;
+            for ((s, v), m) in sum_sq.iter_mut().zip(values).zip(&mean) {
+                *s += (v - m) * (v - m);
+            }
+        }
+        for ((sigma, s), m) in noise.iter_mut().zip(sum_sq).zip(&mean) {
+            let standard_error = (s / (n - 1) as f64).sqrt() / (n as f64).sqrt();
+            *sigma = sigma.max(standard_error / m.abs());
+        }
+    }
+    Ok(noise)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::features::{BeatFeatures, Features};
+    use crate::estimate::inversion::THESIS_FEATURES;
+
+    fn features(mean: f64, period_s: f64) -> Features {
+        Features {
+            mean,
+            systolic: 120.0,
+            diastolic: 80.0,
+            pulse_pressure: 40.0,
+            max_dpdt: 900.0,
+            time_to_peak_s: 0.12,
+            period_s,
+            time_to_notch_s: None,
+            inflection_time_s: None,
+            augmentation_index: None,
+        }
+    }
+
+    #[test]
+    fn the_noise_is_the_relative_standard_error_over_the_beats_with_a_floor() {
+        // Means 98, 100, 102 (sample sd 2, standard error 2/√3): 1.155 % of 100; the period varies by 0.1 % only,
+        // below the floor; the rest are identical.
+        let beats: Vec<BeatFeatures> = [(98.0, 0.8), (100.0, 0.8008), (102.0, 0.7992)]
+            .iter()
+            .enumerate()
+            .map(|(i, &(m, t))| BeatFeatures { onset_s: i as f64, features: features(m, t) })
+            .collect();
+        let set = FeatureSet { beats, mean: features(100.0, 0.8) };
+        let noise = relative_noise(&THESIS_FEATURES, &set).unwrap();
+        assert!((noise[0] - 2.0 / 3f64.sqrt() / 100.0).abs() < 1e-12, "{noise:?}");
+        for (i, n) in noise.iter().enumerate().skip(1) {
+            assert_eq!(*n, NOISE_FLOOR, "feature {i}: {noise:?}");
+        }
+        // One beat (a declared periodic beat): the floor throughout.
+        let one = FeatureSet { beats: set.beats[..1].to_vec(), mean: features(100.0, 0.8) };
+        assert_eq!(relative_noise(&THESIS_FEATURES, &one).unwrap(), vec![NOISE_FLOOR; 6]);
+    }
 }
