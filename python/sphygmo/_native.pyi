@@ -75,9 +75,10 @@ def column_prefix(name: str) -> str: ...
 def library_plan(
     network: Network,
     *,
+    space: Optional[str] = None,
     grid: int = 4,
-    map_range: Tuple[float, float] = (50.0, 90.0),
-    co_range: Tuple[float, float] = (50.0, 110.0),
+    map_range: Optional[Tuple[float, float]] = None,
+    co_range: Optional[Tuple[float, float]] = None,
     axes: Sequence[Tuple[str, float, float]] = ...,
     friction: Optional[str] = None,
     wall: Optional[str] = None,
@@ -103,4 +104,6 @@ def estimate_from(
     starts: int = 6,
     wave_speed_cm_s: Optional[float] = None,
     height_cm: Optional[float] = None,
+    free_hr: bool = False,
+    check: bool = True,
 ) -> str: ...

@@ -68,9 +68,10 @@ class Library:
         out: "str | os.PathLike[str]",
         *,
         network: Any = None,
+        space: str = "physiological",
         grid: int = 4,
-        map_range: Tuple[float, float] = (50.0, 90.0),
-        co_range: Tuple[float, float] = (50.0, 110.0),
+        map_range: Optional[Tuple[float, float]] = None,
+        co_range: Optional[Tuple[float, float]] = None,
         axes: Optional[Mapping[str, Tuple[float, float]]] = None,
         friction: Optional[str] = None,
         wall: Optional[str] = None,
@@ -85,11 +86,14 @@ class Library:
         """Build (or resume) the library in folder ``out``, as ``sphygmo library build --out OUT``.
 
         ``network``: a :class:`sphygmo.Network` (default the standard case). The space: ``grid`` points per axis
-        over the thesis's ranges, or ``axes={"hr": (min, max), "elv_max": ..., "edv": ..., "omega": ..., "cvp":
+        over the ranges of the preset ``space`` (``"physiological"``, the default: EDV 50–200 ml, CVP 0–20 mmHg,
+        SVR 0.5–2.5 PRU, MAP 50–140 mmHg, CO 2.5–9 L/min, HR, E_lv,max and Ω as the thesis's; or ``"thesis"``,
+        Section 4.4 exactly: MAP 50–90 mmHg, CO 50–110 ml/s), each axis overridable by ``axes={"hr": (min, max), "elv_max": ..., "edv": ..., "omega": ..., "cvp":
         ..., "svr": ...}`` in clinical units (bpm, mmHg/ml, ml, % of the cycle, mmHg, PRU), as ``sphygmo space
         --axis`` takes them (the column names ``hr_bpm``, ``elv_max_mmhg_ml``, ``edv_ml``, ``omega_percent``,
         ``cvp_mmhg``, ``svr_pru`` too, and the old ``elv_max_dyn_cm5`` in dyn/cm⁵); the screening keeps points
-        whose lumped MAP lies in ``map_range`` (mmHg) and cardiac output in ``co_range`` (ml/s). Physics: ``friction``
+        whose lumped MAP lies in ``map_range`` (mmHg) and cardiac output in ``co_range`` (ml/s), the preset's when
+        not given. Physics: ``friction``
         (``"poiseuille"``/``"zielke"``), ``wall`` (``"elastic"``/``"viscoelastic"``), ``tolerance`` (the steady
         state, a fraction of pulse pressure), ``beats`` (most per run), ``cfl``. ``limit``: run at most that many of
         the points not yet run (a later build runs the rest). ``shard=(K, N)``: only shard K of N (1-based) into
@@ -113,9 +117,10 @@ class Library:
         try:
             header_json = _native.library_plan(
                 net._native,
+                space=str(space),
                 grid=int(grid),
-                map_range=_pair("map_range", map_range),
-                co_range=_pair("co_range", co_range),
+                map_range=None if map_range is None else _pair("map_range", map_range),
+                co_range=None if co_range is None else _pair("co_range", co_range),
                 axes=axis_list,
                 friction=friction,
                 wall=wall,
@@ -286,6 +291,8 @@ def estimate(
     wave_speed_cm_s: Optional[float] = None,
     height_cm: Optional[float] = None,
     network: Any = None,
+    free_hr: bool = False,
+    check: bool = True,
 ) -> Dict[str, Any]:
     """The six parameters of a measured pressure pulse (mmHg, sampled every ``dt`` s or at ``time``), as
     ``sphygmo estimate --json``: HR (bpm), Elv,max (mmHg/ml), EDV (ml), Ω (% of the cycle), CVP (mmHg),
@@ -295,8 +302,12 @@ def estimate(
     ``fix={"cvp": 5, "hr": 72}`` holds parameters at known values, in the same units (``omega`` in %; the names
     of ``sphygmo estimate --fix``); ``features`` chooses the features (default the
     thesis's six); ``wave_speed_cm_s`` and ``height_cm`` non-dimensionalize by (4.3.1)–(4.3.5). ``network`` must
-    be the library's (default the standard case). Returns ``parameters`` (each ``{value, unit, fixed}``),
-    ``features`` (measured and surrogate), ``misfit``, ``library_runs`` and ``warnings`` (``{kind, message}``).
+    be the library's (default the standard case). The heart rate is fixed at 60 / the measured mean beat period
+    (``hr_from_period``) when the library's range holds it, unless ``free_hr`` (or ``fix`` gives it). ``check``
+    re-runs the library's model at the estimate (one run) and compares its features with the measured ones
+    (``check``: ``{features: [{name, measured, resimulated, relative}], rms, surrogate_rms}``). Returns
+    ``parameters`` (each ``{value, unit, fixed}``), ``features`` (measured and surrogate), ``misfit``,
+    ``library_runs``, ``hr_from_period``, ``check`` and ``warnings`` (``{kind, message}``).
     """
     from . import Network
     from .analysis import _dt, _signal
@@ -316,5 +327,7 @@ def estimate(
         starts=int(starts),
         wave_speed_cm_s=None if wave_speed_cm_s is None else float(wave_speed_cm_s),
         height_cm=None if height_cm is None else float(height_cm),
+        free_hr=bool(free_hr),
+        check=bool(check),
     )
     return json.loads(out)

@@ -15,9 +15,10 @@ use serde_json::json;
 use sphygmo::analysis::record::{check_pressure_mmhg, coarse_sampling};
 use sphygmo::estimate::inversion::{EstimationError, Feature, InversionOptions, Scaling, THESIS_FEATURES};
 use sphygmo::estimate::library::{plan, Library, LibraryHeader, LibraryPhysics, LibraryPoint, LibraryRun, Shard};
+use sphygmo::estimate::check::{check_estimate, CheckedEstimate};
 use sphygmo::estimate::pulse::{estimate_from_pulse, PulseRequest, PulseWarning, WarningSubject};
 use sphygmo::estimate::shepard::ShepardOptions;
-use sphygmo::estimate::{Axis, ParameterSpace, ScreeningCriteria};
+use sphygmo::estimate::{Axis, ParameterSpace, ScreeningCriteria, SpacePreset};
 use sphygmo::network::Network;
 use sphygmo::solver::SolverOptions;
 use sphygmo_store::{LibraryDir, LockedDir, StoreError, TableStatus};
@@ -30,9 +31,12 @@ use std::sync::Mutex;
 
 /// What `Library.build` asks for (the CLI's `library build` options).
 pub struct PlanRequest {
+    /// The preset the space and screening start from ([`SpacePreset`]: "physiological" or "thesis").
+    pub space: String,
     pub grid: usize,
-    pub map_range: (f64, f64),
-    pub co_range: (f64, f64),
+    /// None: the preset's.
+    pub map_range: Option<(f64, f64)>,
+    pub co_range: Option<(f64, f64)>,
     /// (axis column name as `sphygmo space --axis` takes it, min, max).
     pub axes: Vec<(String, f64, f64)>,
     pub friction: Option<String>,
@@ -68,8 +72,9 @@ pub fn plan_header(net: &Network, r: &PlanRequest) -> Result<LibraryHeader, Fail
     if net.description().heart.is_none() {
         return Err(fail(Kind::Config, "a library needs a network driven by a [heart] (the reduced model)"));
     }
-    let thesis = ParameterSpace::thesis();
-    let mut ranges: [(f64, f64); 6] = std::array::from_fn(|k| thesis.range(Axis::ALL[k]));
+    let preset = SpacePreset::parse(&r.space).map_err(map_err!(Kind::Config, "space"))?;
+    let start = preset.space();
+    let mut ranges: [(f64, f64); 6] = std::array::from_fn(|k| start.range(Axis::ALL[k]));
     for (name, lo, hi) in &r.axes {
         // The names and units of `sphygmo space --axis` (Axis::parse_user_value): clinical, or the old
         // elv_max_dyn_cm5 in dyn/cm⁵.
@@ -80,8 +85,10 @@ pub fn plan_header(net: &Network, r: &PlanRequest) -> Result<LibraryHeader, Fail
     }
     let space = ParameterSpace::new(ranges).map_err(map_err!(Kind::Config, "axes"))?;
     let grid = space.grid(r.grid).map_err(map_err!(Kind::Config, "grid"))?;
-    let criteria = ScreeningCriteria::new(pair("map_range", r.map_range)?, pair("co_range", r.co_range)?)
-        .map_err(map_err!(Kind::Config, ""))?;
+    let given = preset.criteria();
+    let map_range = r.map_range.map(|p| pair("map_range", p)).transpose()?.unwrap_or(given.map_mmhg);
+    let co_range = r.co_range.map(|p| pair("co_range", p)).transpose()?.unwrap_or(given.co_ml_s);
+    let criteria = ScreeningCriteria::new(map_range, co_range).map_err(map_err!(Kind::Config, ""))?;
     let mut options =
         SolverOptions { cfl: r.cfl, steady_tolerance: r.tolerance, max_beats: r.beats, ..Default::default() };
     options.apply_description(net);
@@ -164,6 +171,18 @@ pub fn build_native(network: &Network, dir: &LibraryDir, todo: &[LibraryPoint], 
 // ---------------------------------------------------------------------------------------------------------------
 // Estimation
 
+/// The check as `sphygmo estimate --json` has it.
+fn check_json(c: &CheckedEstimate) -> serde_json::Value {
+    json!({
+        "features": c.features.iter().map(|f| json!({
+            "name": f.feature.name(), "measured": f.measured, "resimulated": f.resimulated, "relative": f.relative
+        })).collect::<Vec<_>>(),
+        "rms": c.rms,
+        "surrogate_rms": c.surrogate_rms,
+        "converged": c.converged,
+    })
+}
+
 /// What `sphygmo.estimate` asks for (the CLI's `estimate` options).
 pub struct EstimateRequest {
     pub site: String,
@@ -172,6 +191,10 @@ pub struct EstimateRequest {
     pub starts: usize,
     pub wave_speed_cm_s: Option<f64>,
     pub height_cm: Option<f64>,
+    /// Estimate the heart rate rather than fix it at the measured period's (`--free-hr`).
+    pub free_hr: bool,
+    /// Re-run the model at the estimate and compare (`sphygmo::estimate::check`; the CLI's default, `--no-check`).
+    pub check: bool,
 }
 
 /// As `sphygmo estimate --json` on a pulse given as samples (mmHg every `dt` s): the library's
@@ -237,6 +260,7 @@ pub fn estimate(
         scaling,
         shepard: ShepardOptions { nq: None, nw: None },
         inversion: InversionOptions { starts: r.starts, ..InversionOptions::default() },
+        hr_from_period: !r.free_hr,
     };
     let result = estimate_from_pulse(library, pressure, dt, &request).map_err(|e| match e {
         EstimationError::Pulse(_) => because(Kind::Analysis, "estimate: cannot read the pulse features")(&e),
@@ -247,10 +271,22 @@ pub fn estimate(
         result.warnings.iter().partition(|w| w.subject == WarningSubject::Library);
     let mut warnings: Vec<serde_json::Value> =
         library_warnings.iter().map(|w| json!({"kind": w.kind, "message": w.message})).collect();
-    if let Some(note) = coarse_sampling(dt) {
+    // The estimate's own low_sampling_rate (the upstroke's samples) says more than the record's coarse_sampling.
+    let low = result.warnings.iter().any(|w| w.kind == "low_sampling_rate");
+    if let Some(note) = coarse_sampling(dt).filter(|_| !low) {
         warnings.push(json!({"kind": "coarse_sampling", "message": note}));
     }
     warnings.extend(others.iter().map(|w| json!({"kind": w.kind, "message": w.message})));
+    let check = if r.check {
+        let checked = check_estimate(net, library, &request, &result)
+            .map_err(|e| because(Kind::Estimation, "estimate: the check (the model re-run at the estimate)")(&e))?;
+        if let Some(w) = checked.warning() {
+            warnings.push(json!({"kind": w.kind, "message": w.message}));
+        }
+        Some(checked)
+    } else {
+        None
+    };
     let (estimate, measured) = (&result.estimate, &result.measured);
     let params: serde_json::Map<String, serde_json::Value> = result
         .clinical_parameters()
@@ -272,6 +308,8 @@ pub fn estimate(
         "evaluations": estimate.evaluations,
         "model_scale": request.scaling.is_some(),
         "library_runs": result.library_runs,
+        "hr_from_period": result.hr_from_period,
+        "check": check.as_ref().map(check_json),
         "warnings": warnings,
     })
     .to_string())
@@ -296,14 +334,15 @@ fn taken<T>(slot: &Mutex<Option<T>>, what: &str) -> Result<T, Fail> {
 /// Screen the space and make the header of a library (JSON), without running anything.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (network, *, grid=4, map_range=(50.0, 90.0), co_range=(50.0, 110.0), axes=Vec::new(),
+#[pyo3(signature = (network, *, space=None, grid=4, map_range=None, co_range=None, axes=Vec::new(),
                     friction=None, wall=None, tolerance=0.001, beats=40, cfl=0.9, threads=1))]
 fn library_plan(
     py: Python<'_>,
     network: &PyNetwork,
+    space: Option<String>,
     grid: usize,
-    map_range: (f64, f64),
-    co_range: (f64, f64),
+    map_range: Option<(f64, f64)>,
+    co_range: Option<(f64, f64)>,
     axes: Vec<(String, f64, f64)>,
     friction: Option<String>,
     wall: Option<String>,
@@ -312,7 +351,8 @@ fn library_plan(
     cfl: f64,
     threads: usize,
 ) -> PyResult<String> {
-    let r = PlanRequest { grid, map_range, co_range, axes, friction, wall, tolerance, beats, cfl, threads };
+    let space = space.unwrap_or_else(|| SpacePreset::default().name().to_string());
+    let r = PlanRequest { space, grid, map_range, co_range, axes, friction, wall, tolerance, beats, cfl, threads };
     let net = network.inner.clone();
     let header = py.detach(move || plan_header(&net, &r))?;
     Ok(serde_json::to_string(&header).expect("a header serializes"))
@@ -447,7 +487,7 @@ fn library_table_status(dir: PathBuf) -> PyResult<String> {
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (dir, network, pressure, dt, *, site="radial".to_string(), fixed=Vec::new(), features=None,
-                    starts=6, wave_speed_cm_s=None, height_cm=None))]
+                    starts=6, wave_speed_cm_s=None, height_cm=None, free_hr=false, check=true))]
 fn estimate_from(
     py: Python<'_>,
     dir: PathBuf,
@@ -460,12 +500,14 @@ fn estimate_from(
     starts: usize,
     wave_speed_cm_s: Option<f64>,
     height_cm: Option<f64>,
+    free_hr: bool,
+    check: bool,
 ) -> PyResult<String> {
     let p = pressure.as_array().to_vec();
     if let Some((i, v)) = p.iter().enumerate().find(|(_, v)| !v.is_finite()) {
         return Err(fail(Kind::Analysis, format!("estimate: pressure sample {i} is not a finite number ({v})")).into());
     }
-    let r = EstimateRequest { site, fixed, features, starts, wave_speed_cm_s, height_cm };
+    let r = EstimateRequest { site, fixed, features, starts, wave_speed_cm_s, height_cm, free_hr, check };
     let net = network.inner.clone();
     let out = py.detach(move || {
         let (library, _) = sphygmo_store::open(&dir).map_err(store_fail)?;

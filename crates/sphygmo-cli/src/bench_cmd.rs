@@ -335,7 +335,7 @@ struct LibraryDefaults {
 
 /// 16 points of the thesis's library, run one after the other on one thread.
 fn library() -> Result<(Map<String, Value>, String)> {
-    let args = LibraryDefaults::try_parse_from(["library", "--out", "unused"])
+    let args = LibraryDefaults::try_parse_from(["library", "--out", "unused", "--space", "thesis"])
         .context("library build's default arguments")?
         .build;
     let net = args.network.load()?;

@@ -5,18 +5,26 @@
 //! feature options. With `--wave-speed-cm-s` and `--height-cm` the features are first moved to the model's scale
 //! by (4.3.1)–(4.3.5) (c0 = 462 cm/s, L = 165 cm) and the estimates moved back to the patient's.
 //!
+//! The heart rate is read from the measured period (60 / the mean beat period) and held there, when the library's
+//! HR range holds it (`--free-hr` estimates it with the others); the answer is checked by re-running the library's
+//! model at the estimate (`sphygmo::estimate::check`; one run of the reduced distributed model, `--no-check` skips
+//! it) and comparing its features with the measured ones.
+//!
 //! Refused (exit 1): a time column that is not in seconds (e.g. in ms), a pressure that is not plausibly in mmHg
 //! (kPa, Pa, negative), and every error of the reading. Warned (standard error, and `warnings` in `--json`; with
 //! `--strict` exit 2 after the estimate is printed): an incomplete library, irregular or dissimilar beats, a
 //! measured feature outside the library's range, a parameter on a bound of the space, a misfit above the
 //! surrogates' own error, fewer features than free parameters (see `sphygmo::estimate::inversion::assess`), a
-//! sampling below 100 Hz, a pulse pressure below 5 mmHg.
+//! sampling below 100 Hz, or too coarse for the measured upstroke (`low_sampling_rate`), a pulse pressure below
+//! 5 mmHg, a measured heart rate outside the library's range (`hr_outside_space`), and a re-run at the estimate
+//! that misses the measured features by more than 3 × the surrogates' error (`residual_above_surrogate_error`).
 
 use crate::library_cmd::{library_network, load_library};
 use crate::network_cmd::NetworkArg;
 use crate::waveform_csv::Waveforms;
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use sphygmo::estimate::check::check_estimate;
 use sphygmo::estimate::inversion::{EstimationError, Feature, InversionOptions, Scaling, THESIS_FEATURES};
 use sphygmo::estimate::pulse::{estimate_from_pulse, PulseRequest, PulseWarning, WarningSubject};
 use sphygmo::estimate::shepard::ShepardOptions;
@@ -67,6 +75,13 @@ pub struct EstimateArgs {
     /// standard error and the exit code is 0.
     #[arg(long)]
     pub strict: bool,
+    /// Estimate the heart rate with the others, rather than fix it at 60 / the measured mean beat period.
+    #[arg(long)]
+    pub free_hr: bool,
+    /// Skip the check (re-running the library's model at the estimate, one run, and comparing its features with the
+    /// measured ones).
+    #[arg(long)]
+    pub no_check: bool,
 }
 
 /// Exit code of `estimate --strict` when there are warnings.
@@ -206,6 +221,7 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
         scaling,
         shepard: args.common.shepard(),
         inversion: args.common.inversion()?,
+        hr_from_period: !args.free_hr,
     };
     let result = estimate_from_pulse(&library, &pressure, sampling.dt, &request).map_err(|e| match e {
         EstimationError::Pulse(_) => anyhow::Error::new(e)
@@ -225,10 +241,22 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
     let (library_warnings, others): (Vec<&PulseWarning>, Vec<&PulseWarning>) =
         result.warnings.iter().partition(|pw| pw.subject == WarningSubject::Library);
     warnings.extend(library_warnings.into_iter().map(said));
-    if let Some(note) = sampling.coarse_note() {
+    // The estimate's own low_sampling_rate (the upstroke's samples) says more than the record's coarse_sampling.
+    let low = others.iter().any(|pw| pw.kind == "low_sampling_rate");
+    if let Some(note) = sampling.coarse_note().filter(|_| !low) {
         warnings.push(Warning { kind: "coarse_sampling", message: format!("{}: {note}", w.path().display()) });
     }
     warnings.extend(others.into_iter().map(said));
+    let check = if args.no_check {
+        None
+    } else {
+        let checked = check_estimate(&net, &library, &request, &result)
+            .context("the check (the library's model re-run at the estimate; --no-check skips it)")?;
+        if let Some(pw) = checked.warning() {
+            warnings.push(said(&pw));
+        }
+        Some(checked)
+    };
     for w in &warnings {
         eprintln!("warning: {}", w.message);
     }
@@ -261,6 +289,18 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
             "misfit": estimate.misfit,
             "model_scale": scaling.is_some(),
             "library_runs": result.library_runs,
+            "hr_from_period": result.hr_from_period,
+            "check": check.as_ref().map(|c| serde_json::json!({
+                "features": c.features.iter().map(|f| serde_json::json!({
+                    "name": f.feature.name(),
+                    "measured": f.measured,
+                    "resimulated": f.resimulated,
+                    "relative": f.relative,
+                })).collect::<Vec<_>>(),
+                "rms": c.rms,
+                "surrogate_rms": c.surrogate_rms,
+                "converged": c.converged,
+            })),
             "warnings": warnings
                 .iter()
                 .map(|w| serde_json::json!({"kind": w.kind, "message": w.message}))
@@ -283,9 +323,16 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
         args.site,
         if scaling.is_some() { " (features moved to the model's scale by (4.3.1)–(4.3.5))" } else { "" }
     );
+    if let Some(hr) = result.hr_from_period {
+        let _ = writeln!(s, "HR {hr:.1} bpm (from the measured period)");
+    }
     let _ = writeln!(s, "{:<34} {:>10}  unit", "parameter", "estimate");
     for (k, (name, v, unit)) in describe_point(&point).into_iter().enumerate() {
-        let tag = if fixed[k].is_some() { "  (fixed)" } else { "" };
+        let tag = match (fixed[k].is_some(), k == Axis::HeartRate.index() && result.hr_from_period.is_some()) {
+            (true, true) => "  (fixed at the measured period's)",
+            (true, false) => "  (fixed)",
+            _ => "",
+        };
         let _ = writeln!(s, "{name:<34} {v:>10.3}  {unit}{tag}");
     }
     let _ = writeln!(s, "{:<22} {:>12} {:>12} {:>9}", "feature", "measured", "surrogate", "rel. err");
@@ -297,6 +344,30 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
         "misfit (5.1) Σ((F_s − F_p)/F_p)² = {:.3e} ({} evaluations)",
         estimate.misfit, estimate.evaluations
     );
+    if let Some(c) = &check {
+        let _ = writeln!(
+            s,
+            "check: the model re-run at the estimate{}",
+            if c.converged { "" } else { " (not steady within the library's beat limit)" }
+        );
+        let _ = writeln!(s, "{:<22} {:>12} {:>12} {:>9}", "feature", "measured", "re-run", "rel. err");
+        for f in &c.features {
+            let _ = writeln!(
+                s,
+                "{:<22} {:>12.4} {:>12.4} {:>8.2}%",
+                f.feature.name(),
+                f.measured,
+                f.resimulated,
+                100.0 * f.relative
+            );
+        }
+        let _ = writeln!(
+            s,
+            "residual {:.2} % RMS; the surrogates' leave-one-out error {:.2} % RMS",
+            100.0 * c.rms,
+            100.0 * c.surrogate_rms
+        );
+    }
     if !warnings.is_empty() {
         let _ = writeln!(s, "{} warning(s) on standard error: read them before using this estimate", warnings.len());
     }

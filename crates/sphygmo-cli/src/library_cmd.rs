@@ -15,7 +15,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use sphygmo::estimate::library::{plan, Library, LibraryHeader, LibraryPhysics, LibraryPoint, LibraryRun};
-use sphygmo::estimate::Axis;
+use sphygmo::estimate::{Axis, SpacePreset};
 use sphygmo::network::Network;
 use sphygmo::solver::SolverOptions;
 use sphygmo_store::{LibraryDir, Shard, TableStatus, HEADER_FILE, TABLE_FILE};
@@ -360,14 +360,20 @@ fn space_line(h: &LibraryHeader) -> String {
             )
         })
         .collect();
+    // The preset it is, if it is one (the header stores the ranges and the screening, not a name).
+    let preset = SpacePreset::ALL.into_iter().find(|p| {
+        let c = p.criteria();
+        p.space() == space && c.map_mmhg == h.map_range_mmhg && c.co_ml_s == h.co_range_ml_s
+    });
     format!(
-        "space: {}; {} points per axis; kept where MAP {}–{} mmHg and CO {}–{} ml/s",
+        "space: {}; {} points per axis; kept where MAP {}–{} mmHg and CO {}–{} ml/s{}",
         axes.join(", "),
         h.grid_points_per_axis,
         h.map_range_mmhg.0,
         h.map_range_mmhg.1,
         h.co_range_ml_s.0,
-        h.co_range_ml_s.1
+        h.co_range_ml_s.1,
+        preset.map(|p| format!(" (the {p} preset)")).unwrap_or_default()
     )
 }
 

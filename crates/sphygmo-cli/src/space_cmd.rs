@@ -1,5 +1,7 @@
 //! `sphygmo space`: the physiological parameter space of Section 4.4: a grid over the six estimation parameters,
-//! each point run to its steady state in the reduced lumped circulation, the physiological points kept.
+//! each point run to its steady state in the reduced lumped circulation, the physiological points kept. The space
+//! and screening start from a named preset (`--space physiological`, the default, or `thesis`; see
+//! `sphygmo::estimate::SpacePreset`).
 
 use crate::network_cmd::NetworkArg;
 use crate::output::{check_file_target, write_atomic};
@@ -8,7 +10,7 @@ use crate::simulate_cmd::parameters_from;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use sphygmo::estimate::{screen, Axis, Grid, ParameterSpace, ScreenedPoint, ScreeningCriteria};
+use sphygmo::estimate::{screen, Axis, Grid, ParameterSpace, ScreenedPoint, ScreeningCriteria, SpacePreset};
 use sphygmo::solver::LumpedOptions;
 use sphygmo::units::{cgs_to_pru, ml_s_to_l_min};
 use std::collections::BTreeMap;
@@ -35,35 +37,57 @@ pub struct SpaceArgs {
     pub plot: bool,
 }
 
-/// The screened space of Section 4.4, as `space` and `library build` take it: the grid, the screening criteria and
-/// the axes' ranges.
+/// The screened space of Section 4.4, as `space` and `library build` take it: a named preset, the grid, and
+/// overrides of the preset's screening criteria and axes' ranges.
 #[derive(Args)]
 pub struct ScreenedSpaceArgs {
+    /// The space and screening to start from. physiological (the default; normotensive and hypertensive adults):
+    /// hr 40–110 bpm, elv_max 0.75–11.25 mmHg/ml, edv 50–200 ml, omega 30–60 %, cvp 0–20 mmHg, svr 0.5–2.5 PRU;
+    /// MAP 50–140 mmHg, CO 41.67–150 ml/s (2.5–9 L/min). thesis (Section 4.4 exactly): hr 40–110 bpm, elv_max
+    /// 0.75–11.25 mmHg/ml (1000–15000 dyn/cm⁵), edv 30–120 ml, omega 30–60 %, cvp 0–30 mmHg, svr 0.5–2 PRU; MAP
+    /// 50–90 mmHg, CO 50–110 ml/s. --axis, --map-range and --co-range override the preset's values.
+    #[arg(long = "space", default_value = "physiological", value_name = "PRESET",
+          value_parser = ["physiological", "thesis"])]
+    pub preset: String,
     /// Grid points per axis, endpoints included (2–16); 4 gives the thesis's 4⁶ = 4096 points.
     #[arg(long, default_value_t = 4, value_name = "N")]
     pub grid: usize,
-    /// Keep points whose mean aortic root pressure lies in MIN,MAX (mmHg).
-    #[arg(long, default_value = "50,90", value_name = "MIN,MAX")]
-    pub map_range: String,
-    /// Keep points whose cardiac output lies in MIN,MAX (ml/s).
-    #[arg(long, default_value = "50,110", value_name = "MIN,MAX")]
-    pub co_range: String,
-    /// Override an axis's range, AXIS=MIN,MAX, in clinical units: hr (bpm, default 40,110), elv_max (mmHg/ml,
-    /// 0.750064,11.250956: the thesis's 1000–15000 dyn/cm⁵), edv (ml, 30,120), omega (% of the cycle, 30,60), cvp
-    /// (mmHg, 0,30), svr (PRU = mmHg·s/ml, 0.5,2); repeatable. The column names (hr_bpm, elv_max_mmhg_ml, edv_ml,
-    /// omega_percent, cvp_mmhg, svr_pru) are accepted too, and the old elv_max_dyn_cm5 with MIN,MAX in dyn/cm⁵.
+    /// Keep points whose mean aortic root pressure lies in MIN,MAX (mmHg); default the preset's (physiological
+    /// 50,140; thesis 50,90).
+    #[arg(long, value_name = "MIN,MAX")]
+    pub map_range: Option<String>,
+    /// Keep points whose cardiac output lies in MIN,MAX (ml/s); default the preset's (physiological
+    /// 41.67,150 = 2.5–9 L/min; thesis 50,110).
+    #[arg(long, value_name = "MIN,MAX")]
+    pub co_range: Option<String>,
+    /// Override an axis's range of the preset, AXIS=MIN,MAX, in clinical units: hr (bpm), elv_max (mmHg/ml),
+    /// edv (ml), omega (% of the cycle), cvp (mmHg), svr (PRU = mmHg·s/ml); repeatable (see --space for each
+    /// preset's ranges). The column names (hr_bpm, elv_max_mmhg_ml, edv_ml, omega_percent, cvp_mmhg, svr_pru) are
+    /// accepted too, and the old elv_max_dyn_cm5 with MIN,MAX in dyn/cm⁵.
     #[arg(long = "axis", value_name = "AXIS=MIN,MAX")]
     pub axes: Vec<String>,
 }
 
 impl ScreenedSpaceArgs {
+    /// Whether --axis, --map-range or --co-range change the preset.
+    pub fn overridden(&self) -> bool {
+        !self.axes.is_empty() || self.map_range.is_some() || self.co_range.is_some()
+    }
+
+    /// The preset named by --space.
+    pub fn preset(&self) -> Result<SpacePreset> {
+        Ok(SpacePreset::parse(&self.preset).context("--space")?)
+    }
+
     /// The parameter space, its grid and the screening criteria, checked.
     pub fn resolve(&self) -> Result<(ParameterSpace, Grid, ScreeningCriteria)> {
-        let space = space_from(&self.axes)?;
+        let preset = self.preset()?;
+        let space = space_from(preset.space(), &self.axes)?;
         let grid = space.grid(self.grid).context("--grid")?;
+        let given = preset.criteria();
         let criteria = ScreeningCriteria::new(
-            parse_pair(&self.map_range, "--map-range")?,
-            parse_pair(&self.co_range, "--co-range")?,
+            self.map_range.as_deref().map(|t| parse_pair(t, "--map-range")).transpose()?.unwrap_or(given.map_mmhg),
+            self.co_range.as_deref().map(|t| parse_pair(t, "--co-range")).transpose()?.unwrap_or(given.co_ml_s),
         )?;
         Ok((space, grid, criteria))
     }
@@ -95,9 +119,9 @@ fn shown_range(space: &ParameterSpace, axis: Axis) -> (f64, f64) {
     (shown(axis, lo), shown(axis, hi))
 }
 
-fn space_from(overrides: &[String]) -> Result<ParameterSpace> {
-    let thesis = ParameterSpace::thesis();
-    let mut ranges: [(f64, f64); 6] = std::array::from_fn(|k| thesis.range(Axis::ALL[k]));
+/// `preset` with the `--axis` overrides.
+fn space_from(preset: ParameterSpace, overrides: &[String]) -> Result<ParameterSpace> {
+    let mut ranges: [(f64, f64); 6] = std::array::from_fn(|k| preset.range(Axis::ALL[k]));
     for o in overrides {
         let (name, pair) = o.split_once('=').with_context(|| format!("--axis `{o}` is not AXIS=MIN,MAX"))?;
         let (lo, hi) = parse_pair(pair, &format!("--axis {}", name.trim()))?;
@@ -191,6 +215,11 @@ pub fn run(args: SpaceArgs) -> Result<ExitCode> {
     let bar = ProgressBar::new(grid.len() as u64);
     bar.set_style(ProgressStyle::with_template("{spinner} {pos}/{len} points [{elapsed}]").expect("valid template"));
     let started = Instant::now();
+    println!(
+        "space: {} preset{}",
+        args.screened.preset()?,
+        if args.screened.overridden() { ", overridden" } else { "" }
+    );
     let result = screen(&net, &base, &grid, criteria, &LumpedOptions::default(), &|| bar.inc(1));
     bar.finish_and_clear();
     let screening = result.context("the screening cannot run")?;

@@ -96,6 +96,7 @@ fn library_show_takes_the_library_flag_and_reads_an_old_header_in_clinical_units
     let space = "space: hr 40–110 bpm, elv_max 0.750064–11.250956 mmHg/ml, edv 30–120 ml, omega 30–60 %, cvp 0–30 \
                  mmHg, svr 0.5–2 PRU; 4 points per axis";
     assert!(text(&flag).0.contains(space), "{}", text(&flag).0);
+    assert!(text(&flag).0.contains("CO 50–110 ml/s (the thesis preset)"), "{}", text(&flag).0);
     let both = sphygmo(&["library", "show", "--library", l, l]);
     assert_eq!(both.status.code(), Some(2), "{}", text(&both).1);
     // The header as stored, by the names it has always had.
@@ -132,10 +133,21 @@ fn estimate_and_selftest_run_on_a_library_and_report_clearly() {
     let o = sphygmo(&["estimate", "--library", l, "--waveform", w, "--site", "radial"]);
     let (stdout, stderr) = text(&o);
     assert!(o.status.success(), "{stderr}");
-    for needle in ["heart rate", "end-diastolic volume EDV", "systemic vascular resistance SVR", "misfit (5.1)"] {
+    for needle in [
+        "heart rate",
+        "end-diastolic volume EDV",
+        "systemic vascular resistance SVR",
+        "misfit (5.1)",
+        "bpm (from the measured period)",
+        "(fixed at the measured period's)",
+        "check: the model re-run at the estimate",
+        "% RMS; the surrogates' leave-one-out error",
+    ] {
         assert!(stdout.contains(needle), "{needle}: {stdout}");
     }
-    let o = sphygmo(&["estimate", "--library", l, "--waveform", w, "--fix", "cvp=5,hr=72", "--json"]);
+    // The quadratic test model is no model of the pulse: re-run at its estimate, the model misses it.
+    assert!(stderr.contains("the model re-run at the estimate misses the measured features"), "{stderr}");
+    let o = sphygmo(&["estimate", "--library", l, "--waveform", w, "--fix", "cvp=5,hr=72", "--json", "--no-check"]);
     let (stdout, stderr) = text(&o);
     assert!(o.status.success(), "{stderr}");
     let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
@@ -148,7 +160,7 @@ fn estimate_and_selftest_run_on_a_library_and_report_clearly() {
     let omega = v["parameters"]["omega"]["value"].as_f64().unwrap();
     assert!((30.0..=60.0).contains(&omega), "Ω in % of the cycle: {omega}");
     let fixed = |fix: &str| -> serde_json::Value {
-        let o = sphygmo(&["estimate", "--library", l, "--waveform", w, "--fix", fix, "--json"]);
+        let o = sphygmo(&["estimate", "--library", l, "--waveform", w, "--fix", fix, "--json", "--no-check"]);
         assert!(o.status.success(), "{fix}: {}", text(&o).1);
         serde_json::from_str(&text(&o).0).unwrap()
     };
@@ -161,7 +173,18 @@ fn estimate_and_selftest_run_on_a_library_and_report_clearly() {
     let o = sphygmo(&["estimate", "--library", l, "--waveform", w, "--fix", "omega=0.45"]);
     assert!(!o.status.success() && text(&o).1.contains("Ω is given in % of the cycle"), "{}", text(&o).1);
     // Non-dimensionalized: twice the model's wave speed at its height.
-    let o = sphygmo(&["estimate", "--library", l, "--waveform", w, "--wave-speed-cm-s", "924", "--height-cm", "165"]);
+    let o = sphygmo(&[
+        "estimate",
+        "--library",
+        l,
+        "--waveform",
+        w,
+        "--wave-speed-cm-s",
+        "924",
+        "--height-cm",
+        "165",
+        "--no-check",
+    ]);
     assert!(o.status.success(), "{}", text(&o).1);
     assert!(text(&o).0.contains("moved to the model's scale"));
     // Clear errors.
@@ -295,15 +318,27 @@ fn estimate_refuses_wrong_units_and_warns_on_untrustworthy_estimates() {
     write_matching_library(&lib, &clean);
     let l = lib.to_str().unwrap();
 
-    // The clean pulse: matched at the centre, no warning, so --strict exits 0; the JSON keeps its shape.
-    let (out, err) = estimate_exits(&["--library", l, "--waveform", &clean, "--json", "--strict"], 0);
+    // The clean pulse: matched at the centre, no warning, so --strict exits 0; the JSON keeps its shape. (The
+    // check is skipped: the quadratic test model is not the model the check re-runs.)
+    let (out, err) = estimate_exits(&["--library", l, "--waveform", &clean, "--json", "--strict", "--no-check"], 0);
     assert!(!err.contains("warning"), "{err}");
     assert_eq!(warning_kinds(&out), Vec::<String>::new());
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["check"], serde_json::Value::Null);
+    // The heart rate read from the 75 bpm pulse's period and held there.
     let hr = v["parameters"]["hr"]["value"].as_f64().unwrap();
-    assert!((hr - 75.0).abs() < 0.5, "hr {hr} (the centre of 40–110 bpm)");
+    assert!((hr - 75.0).abs() < 0.5, "hr {hr} from the 0.8 s period");
     assert_eq!(v["parameters"]["hr"]["unit"], "bpm");
-    assert_eq!(v["parameters"]["hr"]["fixed"], false);
+    assert_eq!(v["parameters"]["hr"]["fixed"], true);
+    assert_eq!(v["hr_from_period"].as_f64(), Some(hr));
+    let (out, _) = estimate_exits(&["--library", l, "--waveform", &clean, "--no-check"], 0);
+    assert!(out.contains("HR 75.0 bpm (from the measured period)"), "{out}");
+    // --free-hr: estimated with the others (at the centre of 40–110 bpm, where the library matches this pulse).
+    let (out, _) = estimate_exits(&["--library", l, "--waveform", &clean, "--json", "--free-hr", "--no-check"], 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let hr = v["parameters"]["hr"]["value"].as_f64().unwrap();
+    assert!((hr - 75.0).abs() < 0.5 && v["parameters"]["hr"]["fixed"] == false, "{}", v["parameters"]);
+    assert_eq!(v["hr_from_period"], serde_json::Value::Null);
 
     // Refused, exit 1: time in ms, pressure in kPa, a negative pulse.
     let ms = pulse_csv(&dir, "ms.csv", 1000.0, |p, _| p, false);
@@ -318,16 +353,32 @@ fn estimate_refuses_wrong_units_and_warns_on_untrustworthy_estimates() {
 
     // Warned: features outside the library's range (a pulse 1.5 times as high) — exit 0, or 2 with --strict.
     let high = pulse_csv(&dir, "high.csv", 1.0, |p, _| 1.5 * p, false);
-    let (out, err) = estimate_exits(&["--library", l, "--waveform", &high], 0);
+    let (out, err) = estimate_exits(&["--library", l, "--waveform", &high, "--no-check"], 0);
     assert!(err.contains("warning: the measured mean_mmhg") && err.contains("outside the library's range"), "{err}");
     assert!(out.contains("warning(s) on standard error"), "{out}");
-    let (out, _) = estimate_exits(&["--library", l, "--waveform", &high, "--json", "--strict"], 2);
+    let (out, err) = estimate_exits(&["--library", l, "--waveform", &high, "--json", "--strict"], 2);
     let kinds = warning_kinds(&out);
     assert!(kinds.contains(&"feature_outside_library".to_string()), "{kinds:?}");
     assert!(kinds.contains(&"misfit_above_surrogate_error".to_string()), "{kinds:?}");
     assert!(kinds.contains(&"parameter_on_bound".to_string()), "{kinds:?}");
+    for feature in ["mean_mmhg", "systolic_mmhg", "pulse_pressure_mmhg"] {
+        assert!(err.contains(&format!("the measured {feature}")), "{feature} named: {err}");
+    }
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert!(v["parameters"]["svr"]["value"].as_f64().unwrap().is_finite(), "the estimate is still printed");
+    // Checked (the default): the model re-run at the estimate, per feature, against the measurement; the quadratic
+    // test model's surrogates are exact (leave-one-out error ~0), the model's features are not its.
+    let check = &v["check"];
+    let names: Vec<&str> = check["features"].as_array().unwrap().iter().map(|f| f["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["mean", "systolic", "pulse_pressure", "max_dpdt", "time_to_peak", "period"]);
+    for f in check["features"].as_array().unwrap() {
+        let (m, r, rel) =
+            (f["measured"].as_f64().unwrap(), f["resimulated"].as_f64().unwrap(), f["relative"].as_f64().unwrap());
+        assert!((rel - (r - m) / m).abs() < 1e-12, "{f}");
+    }
+    let (rms, surrogate) = (check["rms"].as_f64().unwrap(), check["surrogate_rms"].as_f64().unwrap());
+    assert!(rms > 3.0 * surrogate, "rms {rms}, surrogate {surrogate}");
+    assert!(kinds.contains(&"residual_above_surrogate_error".to_string()), "{kinds:?}");
 
     // Noise and unstable beats.
     let mut state = 7u64;
@@ -341,22 +392,23 @@ fn estimate_refuses_wrong_units_and_warns_on_untrustworthy_estimates() {
         },
         false,
     );
-    let (out, err) = estimate_exits(&["--library", l, "--waveform", &noise, "--json", "--strict"], 2);
+    let (out, err) = estimate_exits(&["--library", l, "--waveform", &noise, "--json", "--strict", "--no-check"], 2);
     assert!(warning_kinds(&out).contains(&"dissimilar_beats".to_string()), "{out}");
     assert!(err.contains("do not look alike"), "{err}");
     let irregular = pulse_csv(&dir, "irregular.csv", 1.0, |p, _| p, true);
-    let (out, err) = estimate_exits(&["--library", l, "--waveform", &irregular, "--json", "--strict"], 2);
+    let (out, err) = estimate_exits(&["--library", l, "--waveform", &irregular, "--json", "--strict", "--no-check"], 2);
     assert!(warning_kinds(&out).contains(&"irregular_beats".to_string()), "{out}");
     assert!(err.contains("coefficient of variation"), "{err}");
 
     // An incomplete library: one run file removed.
     std::fs::remove_file(lib.join("runs").join("point-0007.json")).unwrap();
-    let (_, err) = estimate_exits(&["--library", l, "--waveform", &clean], 0);
+    let (_, err) = estimate_exits(&["--library", l, "--waveform", &clean, "--no-check"], 0);
     assert!(err.contains("the library is incomplete: of its 200 points, 1 have no run (points 7)"), "{err}");
-    let (out, _) = estimate_exits(&["--library", l, "--waveform", &clean, "--json", "--strict"], 2);
+    let (out, _) = estimate_exits(&["--library", l, "--waveform", &clean, "--json", "--strict", "--no-check"], 2);
     assert_eq!(warning_kinds(&out), vec!["incomplete_library".to_string()]);
     let help = sphygmo(&["estimate", "--help"]);
     assert!(text(&help).0.contains("--strict") && text(&help).0.contains("code 2"), "{}", text(&help).0);
+    assert!(text(&help).0.contains("--free-hr") && text(&help).0.contains("--no-check"), "{}", text(&help).0);
 }
 
 #[test]
@@ -369,15 +421,35 @@ fn estimate_names_underdetermined_fits_repeated_fixes_small_pulses_and_ambiguous
 
     // Fewer features than free parameters: a misfit near 0 says nothing; warned, naming both counts.
     for features in ["period", "mean,systolic"] {
-        let (out, err) =
-            estimate_exits(&["--library", l, "--waveform", &clean, "--features", features, "--json", "--strict"], 2);
+        let (out, err) = estimate_exits(
+            &[
+                "--library",
+                l,
+                "--waveform",
+                &clean,
+                "--features",
+                features,
+                "--json",
+                "--strict",
+                "--free-hr",
+                "--no-check",
+            ],
+            2,
+        );
         assert!(warning_kinds(&out).contains(&"underdetermined".to_string()), "{features}: {out}");
         let n = features.split(',').count();
         assert!(err.contains(&format!("{n} feature(s) are matched for 6 free parameter(s)")), "{err}");
     }
     // Six features for five free parameters is not underdetermined.
-    let (out, _) = estimate_exits(&["--library", l, "--waveform", &clean, "--fix", "cvp=5", "--json"], 0);
+    let (out, _) = estimate_exits(
+        &["--library", l, "--waveform", &clean, "--fix", "cvp=5", "--json", "--free-hr", "--no-check"],
+        0,
+    );
     assert!(!warning_kinds(&out).contains(&"underdetermined".to_string()), "{out}");
+    // With the heart rate held at the period's, five free: two features are named against five.
+    let (_, err) =
+        estimate_exits(&["--library", l, "--waveform", &clean, "--features", "mean,systolic", "--no-check"], 0);
+    assert!(err.contains("2 feature(s) are matched for 5 free parameter(s)"), "{err}");
 
     // A parameter fixed twice is an error naming it.
     let (_, err) = estimate_exits(&["--library", l, "--waveform", &clean, "--fix", "hr=72,hr=80"], 1);
@@ -387,7 +459,7 @@ fn estimate_names_underdetermined_fits_repeated_fixes_small_pulses_and_ambiguous
 
     // A pulse pressure of 0.45 mmHg: warned.
     let flat = pulse_csv(&dir, "flat.csv", 1.0, |p, _| 90.0 + (p - 80.0) * 0.45 / 40.0, false);
-    let (out, err) = estimate_exits(&["--library", l, "--waveform", &flat, "--json", "--strict"], 2);
+    let (out, err) = estimate_exits(&["--library", l, "--waveform", &flat, "--json", "--strict", "--no-check"], 2);
     assert!(warning_kinds(&out).contains(&"small_pulse_pressure".to_string()), "{out}");
     assert!(err.contains("implausibly small for an arterial pulse"), "{err}");
 
@@ -401,7 +473,8 @@ fn estimate_names_underdetermined_fits_repeated_fixes_small_pulses_and_ambiguous
     }
     std::fs::write(dir.join("two.csv"), &two).unwrap();
     let two_path = dir.join("two.csv");
-    let (out, _) = estimate_exits(&["--library", l, "--waveform", two_path.to_str().unwrap(), "--json"], 0);
+    let (out, _) =
+        estimate_exits(&["--library", l, "--waveform", two_path.to_str().unwrap(), "--json", "--no-check"], 0);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["column"], "radial_pressure_mmhg");
     let dup =
@@ -411,8 +484,9 @@ fn estimate_names_underdetermined_fits_repeated_fixes_small_pulses_and_ambiguous
     assert!(err.contains("duplicate column name(s) 'radial_pressure_mmhg' (columns 2, 3)"), "{err}");
 
     // The in-vivo brachial record of Zambanini et al. (pylsewave's data; 40 Hz, one beat of 0.8 s, 80 mmHg at
-    // both ends), as a CSV declaring its one beat periodic: estimated, with the coarse-sampling warning. Before,
-    // the 25 ms step was refused as a time column in milliseconds.
+    // both ends), as a CSV declaring its one beat periodic: estimated, with the low-sampling warning (its 150 ms
+    // upstroke spans 6 samples; it stands in for the record's coarse-sampling one). Before, the 25 ms step was
+    // refused as a time column in milliseconds.
     let invivo = "0.0,80.\n0.025,79.0\n0.05,77.0\n0.075,75.0\n0.1,75.0\n0.125,80.0\n0.15,90.\n0.175,110.\n0.2,115.0\n\
                   0.225,115.0\n0.25,116.0\n0.275,115.0\n0.3,112.5\n0.325,111.0\n0.35,110.0\n0.375,108.0\n0.4,105.\n\
                   0.425,99.0\n0.45,98.8\n0.475,99.0\n0.5,99.0\n0.525,99.0\n0.55,99.0\n0.575,97.0\n0.6,95.0\n\
@@ -420,11 +494,30 @@ fn estimate_names_underdetermined_fits_repeated_fixes_small_pulses_and_ambiguous
     let path = dir.join("invivo.csv");
     std::fs::write(&path, format!("# periodic_beat_s = 0.8\ntime_s,brachial_pressure_mmhg\n{invivo}")).unwrap();
     let (out, err) = estimate_exits(
-        &["--library", l, "--waveform", path.to_str().unwrap(), "--column", "brachial_pressure_mmhg", "--json"],
+        &[
+            "--library",
+            l,
+            "--waveform",
+            path.to_str().unwrap(),
+            "--column",
+            "brachial_pressure_mmhg",
+            "--json",
+            "--no-check",
+        ],
         0,
     );
-    assert!(warning_kinds(&out).contains(&"coarse_sampling".to_string()), "{out}");
-    assert!(err.contains("sampled at 40.0 Hz") && !err.contains("milliseconds"), "{err}");
+    let kinds = warning_kinds(&out);
+    assert!(
+        kinds.contains(&"low_sampling_rate".to_string()) && !kinds.contains(&"coarse_sampling".to_string()),
+        "{out}"
+    );
+    assert!(
+        err.contains("sampled at 40.0 Hz") && err.contains("fewer than 10") && !err.contains("milliseconds"),
+        "{err}"
+    );
+    // The 1 kHz clean pulse is not named.
+    let (out, _) = estimate_exits(&["--library", l, "--waveform", &clean, "--json", "--no-check"], 0);
+    assert!(!warning_kinds(&out).contains(&"low_sampling_rate".to_string()), "{out}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["beats"], 1, "one declared periodic beat: {out}");
     assert!(v["parameters"]["hr"]["value"].as_f64().unwrap().is_finite());

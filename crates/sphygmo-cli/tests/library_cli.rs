@@ -14,7 +14,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-const SMALL: [&str; 8] = ["--grid", "3", "--tolerance", "0.02", "--friction", "poiseuille", "--wall", "elastic"];
+const SMALL: [&str; 10] =
+    ["--space", "thesis", "--grid", "3", "--tolerance", "0.02", "--friction", "poiseuille", "--wall", "elastic"];
 
 /// `library build --out DIR --limit K` on the small library, with `extra` arguments.
 fn build(dir: &Path, limit: usize, extra: &[&str]) -> Output {

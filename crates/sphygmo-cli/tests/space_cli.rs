@@ -7,7 +7,7 @@ use common::*;
 fn space_keeps_only_physiological_points_and_writes_them_with_their_projections() {
     let dir = temp_dir("space");
     let csv = dir.join("kept.csv");
-    let out = sphygmo(&["space", "--grid", "2", "--out", csv.to_str().unwrap(), "--plot"]);
+    let out = sphygmo(&["space", "--space", "thesis", "--grid", "2", "--out", csv.to_str().unwrap(), "--plot"]);
     assert!(out.status.success(), "{}", stderr(&out));
     let text = String::from_utf8_lossy(&out.stdout);
     let kept: usize = text
@@ -51,11 +51,43 @@ fn space_keeps_only_physiological_points_and_writes_them_with_their_projections(
         assert!(std::fs::metadata(&f).map(|m| m.len() > 1000).unwrap_or(false), "{} missing", f.display());
     }
     // Narrower criteria keep a subset.
-    let out = sphygmo(&["space", "--grid", "2", "--map-range", "60,80", "--co-range", "60,100"]);
+    let out = sphygmo(&["space", "--space", "thesis", "--grid", "2", "--map-range", "60,80", "--co-range", "60,100"]);
     assert!(out.status.success(), "{}", stderr(&out));
     let narrow: usize =
         String::from_utf8_lossy(&out.stdout).split("kept ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
     assert!(narrow <= kept);
+    std::fs::remove_dir_all(dir).ok();
+}
+
+/// The default space is the physiological preset (issue #16): its corners and its screening, in the CSV; the thesis's
+/// is `--space thesis`; --axis and --map-range override either; an unknown preset is refused naming both.
+#[test]
+fn the_default_space_is_the_physiological_preset_and_flags_override_it() {
+    let dir = temp_dir("space-presets");
+    let csv = dir.join("kept.csv");
+    let out = sphygmo(&["space", "--grid", "2", "--out", csv.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(text.contains("space: physiological preset\n"), "{text}");
+    let rows = |path: &std::path::Path| -> Vec<Vec<f64>> {
+        let body = std::fs::read_to_string(path).unwrap();
+        body.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect()
+    };
+    let physiological = rows(&csv);
+    assert!(!physiological.is_empty(), "{text}");
+    for r in &physiological {
+        assert!((50.0..=140.0).contains(&r[7]) && (2.5..=9.0).contains(&r[9]), "MAP, CO in L/min: {r:?}");
+        assert!([50.0, 200.0].contains(&r[3]) && [0.0, 20.0].contains(&r[5]) && [0.5, 2.5].contains(&r[6]), "{r:?}");
+    }
+    // Points with a MAP above the thesis's 90 mmHg are kept: hypertensive states are in the space.
+    assert!(physiological.iter().any(|r| r[7] > 90.0), "{physiological:?}");
+    let out =
+        sphygmo(&["space", "--space", "physiological", "--grid", "2", "--axis", "edv=60,180", "--map-range", "60,130"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("space: physiological preset, overridden"));
+    let out = sphygmo(&["space", "--space", "thesis2", "--grid", "2"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("physiological") && stderr(&out).contains("thesis"), "{}", stderr(&out));
     std::fs::remove_dir_all(dir).ok();
 }
 
@@ -182,6 +214,22 @@ fn lumped_refuses_bad_arguments_clearly() {
         let e = stderr(&out);
         assert!(e.contains(expected) && !e.contains("panicked"), "{args:?}: {e}");
     }
+}
+
+/// The presets' full 4⁶ grids (release, about 7 s each on 2 cores; `cargo test --release -p sphygmo-cli --
+/// --ignored`): the thesis's keeps exactly its 364 points (Section 4.4), the physiological one several times more.
+#[test]
+#[ignore]
+fn the_thesis_preset_keeps_the_thesiss_364_points() {
+    let count = |preset: &str| -> usize {
+        let out = sphygmo(&["space", "--space", preset]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        text.split("kept ").nth(1).and_then(|s| s.split_whitespace().next()).and_then(|n| n.parse().ok()).unwrap()
+    };
+    assert_eq!(count("thesis"), 364);
+    let physiological = count("physiological");
+    assert!((700..=1000).contains(&physiological), "{physiological} kept of the physiological preset's 4096");
 }
 
 /// The thesis's 4096-point screening, timed (about 7 s in release on 2 cores; run with

@@ -56,6 +56,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         scaling: None,
         shepard: ShepardOptions::default(),
         inversion: InversionOptions::default(),
+        hr_from_period: true,
     };
     let result = estimate_from_pulse(&library, &pulse, dt, &request)?;
     println!("{:<10} {:>10} {:>10}  unit", "parameter", "true", "estimate");

@@ -64,6 +64,12 @@ pub fn ml_s_to_l_min(q: f64) -> f64 {
     q * 60.0 / 1000.0
 }
 
+/// Flow: L/min → ml/s.
+#[inline]
+pub fn l_min_to_ml_s(q: f64) -> f64 {
+    q * 1000.0 / 60.0
+}
+
 /// Heart rate (beats per minute) → cardiac period in s.
 #[inline]
 pub fn bpm_to_period_s(hr_bpm: f64) -> f64 {

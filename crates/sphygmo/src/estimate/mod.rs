@@ -6,6 +6,8 @@
 //! - [`library`]: the reduced distributed model run at every kept point, one steady beat per site and its
 //!   features (Section 4.4), with its versioned JSON format.
 //! - [`pulse`]: the estimate from one measured pressure pulse, end to end, with every warning;
+//! - [`check`]: the checked answer: the library's model re-run at the estimate, its features against the measured
+//!   ones (issue #16).
 //! - [`posterior`]: the uncertainty of an estimate: posterior medians, 90 % credible intervals, correlations and
 //!   trade-offs, and a verdict per parameter (issue #16).
 //! - [`shepard`]: Renka's modified quadratic Shepard interpolation in n dimensions, the surrogates of Section 4.5.2.
@@ -18,6 +20,7 @@
 //! - `test_model` (with the `test-utils` feature, and in the crate's tests): quadratic features and a library of
 //!   them, whose inversion is known exactly.
 
+pub mod check;
 pub mod inversion;
 pub mod library;
 pub mod posterior;
@@ -36,5 +39,5 @@ pub use sensitivity::{
 };
 pub use space::{
     evaluate, model_parameters, screen, Axis, EstimationPoint, Grid, Outcome, ParameterSpace, ScreenedPoint, Screening,
-    ScreeningCriteria, SpaceError,
+    ScreeningCriteria, SpaceError, SpacePreset,
 };

@@ -4,6 +4,19 @@
 //! result ([`PulseWarning`]). `sphygmo estimate` and the Python package both call [`estimate_from_pulse`]; they only
 //! read the record and print.
 //!
+//! **Heart rate from the period** (issue #16, [`PulseRequest::hr_from_period`]): the heart rate is what a pulse
+//! measures best (60 / the mean beat period, to a fraction of a bpm), so by default it is not estimated but fixed
+//! there, when the library's HR range holds it (else the warning `hr_outside_space`, and it is left free); the
+//! other five are estimated. A value given in [`PulseRequest::fixed`] wins.
+//!
+//! **Sampling** (warning `low_sampling_rate`): the time to peak and max dP/dt are read on the upstroke, so the
+//! upstroke must be resolved: at least [`MIN_UPSTROKE_SAMPLES`] samples over the measured time to peak (at 40 Hz
+//! a 150 ms upstroke has 6, and the time to peak is known only to ±12 ms, ±8 %; at 100 Hz, 15). A 20 Hz
+//! low-pass ([`crate::analysis::features::FeatureOptions::lowpass_hz`]) is applied before either is read, so
+//! sampling much above it adds little; below it the filter itself cuts the upstroke.
+//!
+//! **The check** of the answer (the model re-run at the estimate) is [`super::check`]'s, called after this.
+//!
 //! Units: the pulse in mmHg sampled every `dt` s; fixed values and the estimate in the space's units
 //! ([`crate::estimate::Axis::unit`]; E_lv,max in dyn/cm⁵).
 
@@ -13,7 +26,7 @@ use super::inversion::{
 };
 use super::library::Library;
 use super::shepard::ShepardOptions;
-use super::EstimationPoint;
+use super::{Axis, EstimationPoint};
 use crate::analysis::beats::detect_beats;
 use crate::analysis::features::{features_of_beats, FeatureSet};
 use crate::analysis::record::{assess_beats, small_pulse_pressure, BeatWarning};
@@ -31,7 +44,13 @@ pub struct PulseRequest {
     pub scaling: Option<(Scaling, Scaling)>,
     pub shepard: ShepardOptions,
     pub inversion: InversionOptions,
+    /// Fix the heart rate at 60 / the measured mean beat period when `fixed` does not give it and the library's HR
+    /// range holds it (module doc); false: estimate it with the others.
+    pub hr_from_period: bool,
 }
+
+/// The fewest samples over the measured time to peak before the warning `low_sampling_rate` (module doc).
+pub const MIN_UPSTROKE_SAMPLES: f64 = 10.0;
 
 /// What a warning is about: the library, the measured pulse, or the fit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -66,6 +85,9 @@ pub struct PulseEstimate {
     pub library_runs: usize,
     /// The posterior of the free parameters (issue #16), at the patient's scale; None where it was not sampled.
     pub posterior: Option<super::posterior::Posterior>,
+    /// The heart rate (bpm, the patient's scale) read from the measured period and held fixed there
+    /// ([`PulseRequest::hr_from_period`]); None where it was estimated or given.
+    pub hr_from_period: Option<f64>,
     pub warnings: Vec<PulseWarning>,
 }
 
@@ -111,6 +133,15 @@ pub fn estimate_from_pulse(
         warnings.push(fit_warning(w, false));
     }
     let mut fixed = request.fixed;
+    let options = library.header.features.options();
+    // The features in two steps, so the beats can be checked for regularity too.
+    let beats = detect_beats(pressure, dt, &options.beats)?;
+    let pulse = features_of_beats(pressure, dt, &beats, &options)?;
+    let hr_measured = 60.0 / pulse.mean.period_s;
+    let hr_from_period = request.hr_from_period && fixed[Axis::HeartRate.index()].is_none();
+    if hr_from_period {
+        fixed[Axis::HeartRate.index()] = Some(hr_measured);
+    }
     if let Some((patient, model)) = &request.scaling {
         // Fixed values are the patient's: move them to the model's scale too.
         let given = EstimationPoint::from_array(std::array::from_fn(|k| fixed[k].unwrap_or(1.0)));
@@ -119,10 +150,11 @@ pub fn estimate_from_pulse(
             fixed[k] = fixed[k].map(|_| moved[k]);
         }
     }
-    let options = library.header.features.options();
-    // The features in two steps, so the beats can be checked for regularity too.
-    let beats = detect_beats(pressure, dt, &options.beats)?;
-    let pulse = features_of_beats(pressure, dt, &beats, &options)?;
+    let hr_from_period =
+        if hr_from_period { heart_rate_in_space(library, &mut fixed, hr_measured, &mut warnings) } else { None };
+    if let Some(w) = low_sampling_rate(dt, pulse.mean.time_to_peak_s) {
+        warnings.push(w);
+    }
     for b in assess_beats(pressure, dt, &beats) {
         warnings.push(PulseWarning { kind: beat_warning(&b), subject: WarningSubject::Pulse, message: b.to_string() });
     }
@@ -152,6 +184,141 @@ pub fn estimate_from_pulse(
         pulse,
         library_runs: surrogates.runs(),
         posterior: None,
+        hr_from_period,
         warnings,
     })
+}
+
+/// Keep the heart rate read from the period (`fixed`'s, at the model's scale) if the library's HR range holds it;
+/// else free it, with the warning `hr_outside_space`. The measured rate (bpm, the patient's scale) when kept.
+fn heart_rate_in_space(
+    library: &Library,
+    fixed: &mut [Option<f64>; 6],
+    measured_bpm: f64,
+    warnings: &mut Vec<PulseWarning>,
+) -> Option<f64> {
+    let k = Axis::HeartRate.index();
+    let hr = fixed[k]?;
+    let (lo, hi) = library.header.space().range(Axis::HeartRate);
+    if hr.is_finite() && (lo..=hi).contains(&hr) {
+        return Some(measured_bpm);
+    }
+    fixed[k] = None;
+    warnings.push(PulseWarning {
+        kind: "hr_outside_space",
+        subject: WarningSubject::Fit,
+        message: format!(
+            "the measured heart rate {measured_bpm:.1} bpm (60 / the mean beat period{}) lies outside the library's \
+             range {lo}–{hi} bpm: it is estimated with the others instead of fixed, and the estimate is an \
+             extrapolation",
+            if (hr - measured_bpm).abs() > 1e-9 * measured_bpm.abs() {
+                format!("; {hr:.1} bpm at the model's scale")
+            } else {
+                String::new()
+            }
+        ),
+    });
+    None
+}
+
+/// The warning `low_sampling_rate` when a step of `dt` s leaves fewer than [`MIN_UPSTROKE_SAMPLES`] samples over
+/// the measured time to peak (module doc).
+pub fn low_sampling_rate(dt: f64, time_to_peak_s: f64) -> Option<PulseWarning> {
+    let samples = time_to_peak_s / dt;
+    (!(samples >= MIN_UPSTROKE_SAMPLES)).then(|| PulseWarning {
+        kind: "low_sampling_rate",
+        subject: WarningSubject::Pulse,
+        message: format!(
+            "sampled at {:.1} Hz: the upstroke (time to peak {:.0} ms) spans {samples:.1} samples, fewer than \
+             {MIN_UPSTROKE_SAMPLES}: the time to peak and max dP/dt are resolved only to about a step ({:.1} ms); \
+             record at {:.0} Hz or more",
+            1.0 / dt,
+            1e3 * time_to_peak_s,
+            1e3 * dt,
+            (MIN_UPSTROKE_SAMPLES / time_to_peak_s).ceil()
+        ),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimate::inversion::THESIS_FEATURES;
+    use crate::estimate::test_model::quadratic_library;
+
+    /// A radial-like pulse (mmHg) of `seconds` s at `bpm`, sampled at `hz`: a sine-shaped systole peaking at its
+    /// middle (150 ms at 75 bpm), an exponential diastolic decay.
+    fn pulse(bpm: f64, hz: f64, seconds: f64) -> (Vec<f64>, f64) {
+        let (period, dt) = (60.0 / bpm, 1.0 / hz);
+        let systole = 0.3 * period / 0.8;
+        let p = (0..(seconds * hz) as usize)
+            .map(|i| {
+                let tau = (i as f64 * dt) % period;
+                if tau < systole {
+                    80.0 + 40.0 * (std::f64::consts::PI * tau / systole).sin().powf(1.5)
+                } else {
+                    80.0 + 10.0 * (-(tau - systole) / 0.3).exp()
+                }
+            })
+            .collect();
+        (p, dt)
+    }
+
+    fn request(hr_from_period: bool) -> PulseRequest {
+        PulseRequest {
+            site: "radial".into(),
+            features: THESIS_FEATURES.to_vec(),
+            fixed: [None; 6],
+            scaling: None,
+            shepard: ShepardOptions::default(),
+            inversion: InversionOptions::default(),
+            hr_from_period,
+        }
+    }
+
+    fn kinds(e: &PulseEstimate) -> Vec<&'static str> {
+        e.warnings.iter().map(|w| w.kind).collect()
+    }
+
+    #[test]
+    fn the_heart_rate_is_read_from_the_period_and_fixed_there() {
+        let library = quadratic_library(200, 3);
+        let hr = Axis::HeartRate.index();
+        let (p, dt) = pulse(75.0, 500.0, 8.0);
+        let e = estimate_from_pulse(&library, &p, dt, &request(true)).unwrap();
+        let read = e.hr_from_period.expect("fixed from the period");
+        assert!((read - 75.0).abs() < 0.5, "HR {read} bpm from a 75 bpm pulse");
+        assert_eq!(e.fixed[hr], Some(read));
+        assert_eq!(e.point.hr_bpm, read, "held where it was read");
+        assert!(!kinds(&e).contains(&"hr_outside_space"), "{:?}", e.warnings);
+        // --free-hr: estimated; a value given wins over the period's.
+        let free = estimate_from_pulse(&library, &p, dt, &request(false)).unwrap();
+        assert_eq!((free.hr_from_period, free.fixed[hr]), (None, None));
+        let given = PulseRequest { fixed: [Some(72.0), None, None, None, None, None], ..request(true) };
+        let e = estimate_from_pulse(&library, &p, dt, &given).unwrap();
+        assert_eq!((e.hr_from_period, e.fixed[hr], e.point.hr_bpm), (None, Some(72.0), 72.0));
+        // 150 bpm lies outside the library's 40–110 bpm: warned, and left free.
+        let (fast, dt) = pulse(150.0, 500.0, 8.0);
+        let e = estimate_from_pulse(&library, &fast, dt, &request(true)).unwrap();
+        assert_eq!((e.hr_from_period, e.fixed[hr]), (None, None));
+        let w = e.warnings.iter().find(|w| w.kind == "hr_outside_space").expect("hr_outside_space");
+        assert!(w.message.contains("150.0 bpm") && w.message.contains("40–110 bpm"), "{}", w.message);
+    }
+
+    #[test]
+    fn a_record_too_coarse_for_the_upstroke_is_named() {
+        let library = quadratic_library(200, 3);
+        let (p, dt) = pulse(75.0, 40.0, 8.0);
+        let coarse = estimate_from_pulse(&library, &p, dt, &request(true)).unwrap();
+        let w = coarse.warnings.iter().find(|w| w.kind == "low_sampling_rate").expect("low_sampling_rate at 40 Hz");
+        assert_eq!(w.subject, WarningSubject::Pulse);
+        assert!(w.message.contains("40.0 Hz") && w.message.contains("fewer than 10"), "{}", w.message);
+        let (p, dt) = pulse(75.0, 500.0, 8.0);
+        let fine = estimate_from_pulse(&library, &p, dt, &request(true)).unwrap();
+        assert!(!kinds(&fine).contains(&"low_sampling_rate"), "{:?}", fine.warnings);
+        // The threshold: 10 samples over the time to peak.
+        assert!(low_sampling_rate(0.01, 0.101).is_none());
+        assert!(low_sampling_rate(0.01, 0.099).is_some());
+        assert!(low_sampling_rate(0.01, f64::NAN).is_some());
+    }
 }

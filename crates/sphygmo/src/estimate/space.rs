@@ -1,10 +1,16 @@
-//! The physiological parameter space of Section 4.4.
+//! The physiological parameter space of Section 4.4, and the named presets of it ([`SpacePreset`]).
 //!
 //! **The six parameters** (Table 4.6), in the units the thesis gives their ranges in: heart rate HR (bpm), peak
 //! isovolumic LV elastance E_lv,max (dyn/cm⁵), end-diastolic volume EDV (ml), ejection period Ω (fraction of the
 //! cycle), central venous pressure CVP (mmHg) and systemic vascular resistance SVR (PRU, an absolute resistance).
 //! Section 4.4's ranges: HR 40–110 bpm, E_lv,max 1000–15000 dyn/cm⁵, EDV 30–120 ml, Ω 30–60 %, CVP 0–30 mmHg,
 //! SVR 0.5–2.0 PRU ([`ParameterSpace::thesis`]).
+//!
+//! **Presets** ([`SpacePreset`], issue #16): `thesis` is Section 4.4's space and screening exactly (MAP 50–90 mmHg,
+//! CO 50–110 ml/s); `physiological`, the CLI's and Python's default, widens it to hold normotensive and
+//! hypertensive adults: EDV 50–200 ml, CVP 0–20 mmHg, SVR 0.5–2.5 PRU, MAP 50–140 mmHg, CO 2.5–9 L/min
+//! (41.67–150 ml/s), HR, E_lv,max and Ω as the thesis's. The thesis's space excludes sphygmo's own standard case
+//! (root MAP 101.6 mmHg, EDV 131.5 ml).
 //!
 //! **Units at the edge.** The space, its points and a library's files keep these (the thesis's) units inside
 //! ([`Axis::unit`], [`Axis::name`]); everything a user types or reads is in the clinical units
@@ -258,6 +264,8 @@ pub enum SpaceError {
     InvalidCriterion { what: &'static str, min: f64, max: f64 },
     #[error("unknown parameter `{name}`; the estimation parameters are {}", Axis::user_names())]
     UnknownName { name: String },
+    #[error("unknown space preset `{name}`; the presets are physiological (the default) and thesis (Section 4.4)")]
+    UnknownPreset { name: String },
     #[error("{axis} = {value}: not a number")]
     NotFinite { axis: Axis, value: f64 },
     #[error(
@@ -313,6 +321,69 @@ impl ParameterSpace {
             return Err(SpaceError::GridSize(points_per_axis));
         }
         Ok(Grid { space: self.clone(), n: points_per_axis })
+    }
+}
+
+/// A named space and screening (issue #16): what `sphygmo space`, `library build --space` and Python's
+/// `Library.build(space=...)` start from before any `--axis`, `--map-range` or `--co-range` override.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SpacePreset {
+    /// The default: a space that contains normotensive and hypertensive adults ([`SpacePreset::space`]).
+    #[default]
+    Physiological,
+    /// Section 4.4's space and screening, exactly ([`ParameterSpace::thesis`], [`ScreeningCriteria::thesis`]).
+    Thesis,
+}
+
+impl SpacePreset {
+    pub const ALL: [SpacePreset; 2] = [SpacePreset::Physiological, SpacePreset::Thesis];
+
+    /// The name a user gives it by: `physiological`, `thesis`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SpacePreset::Physiological => "physiological",
+            SpacePreset::Thesis => "thesis",
+        }
+    }
+
+    /// The preset of a [`name`](Self::name).
+    pub fn parse(name: &str) -> Result<SpacePreset, SpaceError> {
+        SpacePreset::ALL
+            .into_iter()
+            .find(|p| p.name() == name.trim())
+            .ok_or_else(|| SpaceError::UnknownPreset { name: name.trim().to_string() })
+    }
+
+    /// The preset's ranges. Physiological: HR 40–110 bpm, E_lv,max 1000–15000 dyn/cm⁵, Ω 30–60 % (the thesis's),
+    /// EDV 50–200 ml (a normal adult's 120–140 ml near the middle, a dilated ventricle's 200 ml at the top; below
+    /// 50 ml the screening keeps almost nothing at the wider MAP), CVP 0–20 mmHg (20 mmHg is severe right heart
+    /// failure already; the thesis's 30 mmHg top third is never a patient's), SVR 0.5–2.5 PRU (a hypertensive's
+    /// 1.6–2 PRU inside, not on the bound).
+    pub fn space(self) -> ParameterSpace {
+        match self {
+            SpacePreset::Thesis => ParameterSpace::thesis(),
+            SpacePreset::Physiological => ParameterSpace {
+                ranges: [(40.0, 110.0), (1000.0, 15000.0), (50.0, 200.0), (0.30, 0.60), (0.0, 20.0), (0.5, 2.5)],
+            },
+        }
+    }
+
+    /// The preset's screening. Physiological: MAP 50–140 mmHg (stage-2 hypertension's mean pressure is 120–135),
+    /// CO 2.5–9 L/min = 41.67–150 ml/s (a resting adult's range, issue #16).
+    pub fn criteria(self) -> ScreeningCriteria {
+        match self {
+            SpacePreset::Thesis => ScreeningCriteria::thesis(),
+            SpacePreset::Physiological => ScreeningCriteria {
+                map_mmhg: (50.0, 140.0),
+                co_ml_s: (crate::units::l_min_to_ml_s(2.5), crate::units::l_min_to_ml_s(9.0)),
+            },
+        }
+    }
+}
+
+impl fmt::Display for SpacePreset {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
     }
 }
 
@@ -424,13 +495,19 @@ pub struct ScreeningCriteria {
 }
 
 impl Default for ScreeningCriteria {
-    /// Section 4.4: MAP 50–90 mmHg, CO 50–110 ml/s.
+    /// Section 4.4's, [`ScreeningCriteria::thesis`] (the default of the type, kept for the tests and code that
+    /// rely on the thesis; the CLI's default space is [`SpacePreset::Physiological`]'s).
     fn default() -> Self {
-        ScreeningCriteria { map_mmhg: (50.0, 90.0), co_ml_s: (50.0, 110.0) }
+        ScreeningCriteria::thesis()
     }
 }
 
 impl ScreeningCriteria {
+    /// Section 4.4: MAP 50–90 mmHg, CO 50–110 ml/s.
+    pub fn thesis() -> ScreeningCriteria {
+        ScreeningCriteria { map_mmhg: (50.0, 90.0), co_ml_s: (50.0, 110.0) }
+    }
+
     pub fn new(map_mmhg: (f64, f64), co_ml_s: (f64, f64)) -> Result<ScreeningCriteria, SpaceError> {
         for (what, (min, max)) in [("MAP (mmHg)", map_mmhg), ("CO (ml/s)", co_ml_s)] {
             if !(min.is_finite() && max.is_finite() && min < max) {
@@ -651,6 +728,52 @@ mod tests {
         let g = ParameterSpace::new(r).unwrap().grid(2).unwrap();
         let e = screen(&net, &base, &g, ScreeningCriteria::default(), &LumpedOptions::default(), &|| {});
         assert!(e.unwrap_err().to_string().contains("edv = 5 ml"));
+    }
+
+    /// The presets: the thesis's is Section 4.4's space and screening exactly; the physiological one has the
+    /// issue's ranges and holds a normotensive adult (the standard case's EDV 131.5 ml, which the thesis's 30–120 ml
+    /// excludes) and a hypertensive one; names parse, others are refused naming the presets.
+    #[test]
+    fn space_presets_have_their_ranges_and_parse_by_name() {
+        assert_eq!(SpacePreset::Thesis.space(), ParameterSpace::thesis());
+        assert_eq!(SpacePreset::Thesis.criteria(), ScreeningCriteria::thesis());
+        assert_eq!(ScreeningCriteria::thesis(), ScreeningCriteria { map_mmhg: (50.0, 90.0), co_ml_s: (50.0, 110.0) });
+        assert_eq!(ScreeningCriteria::default(), ScreeningCriteria::thesis());
+        assert_eq!(SpacePreset::default(), SpacePreset::Physiological);
+        let p = SpacePreset::Physiological.space();
+        let clinical = |a: Axis| {
+            let (lo, hi) = p.range(a);
+            (a.to_clinical(lo), a.to_clinical(hi))
+        };
+        assert_eq!(clinical(Axis::HeartRate), (40.0, 110.0));
+        assert_eq!(p.range(Axis::ElvMax), ParameterSpace::thesis().range(Axis::ElvMax));
+        assert_eq!(clinical(Axis::Edv), (50.0, 200.0));
+        assert_eq!(clinical(Axis::Omega), (30.0, 60.0));
+        assert_eq!(clinical(Axis::Cvp), (0.0, 20.0));
+        assert_eq!(clinical(Axis::Svr), (0.5, 2.5));
+        let c = SpacePreset::Physiological.criteria();
+        assert_eq!(c.map_mmhg, (50.0, 140.0));
+        assert!((c.co_ml_s.0 - 2500.0 / 60.0).abs() < 1e-12 && (c.co_ml_s.1 - 150.0).abs() < 1e-12, "{c:?}");
+        // A normotensive adult (EDV 131.5 ml, SVR 1 PRU, CVP 5 mmHg) and a hypertensive one (SVR 1.9 PRU, root
+        // MAP ~120 mmHg) lie inside, not on a bound.
+        for (edv, svr, map) in [(131.5, 1.0, 101.6), (140.0, 1.9, 125.0)] {
+            let x = p.dimensionless(&EstimationPoint {
+                edv_ml: edv,
+                svr_pru: svr,
+                ..EstimationPoint::from_array([75.0, 6000.0, 100.0, 0.35, 5.0, 1.0])
+            });
+            assert!(x.iter().all(|v| *v > 0.05 && *v < 0.95), "{edv} ml, {svr} PRU: {x:?}");
+            assert!(c.map_mmhg.0 < map && map < c.map_mmhg.1);
+        }
+        assert!(ParameterSpace::thesis().range(Axis::Edv).1 < 131.5, "the thesis's space excludes the standard case");
+        for preset in SpacePreset::ALL {
+            assert_eq!(SpacePreset::parse(preset.name()).unwrap(), preset);
+            assert_eq!(SpacePreset::parse(&format!(" {preset} ")).unwrap(), preset);
+        }
+        let e = SpacePreset::parse("Thesis2").unwrap_err();
+        assert_eq!(e, SpaceError::UnknownPreset { name: "Thesis2".into() });
+        let e = e.to_string();
+        assert!(e.contains("unknown space preset `Thesis2`") && e.contains("physiological") && e.contains("thesis"));
     }
 
     /// Each kept point really is physiological, the screening is the same whatever the thread count, and the
