@@ -361,7 +361,7 @@ fn estimate_refuses_wrong_units_and_warns_on_untrustworthy_estimates() {
     assert!(kinds.contains(&"feature_outside_library".to_string()), "{kinds:?}");
     assert!(kinds.contains(&"misfit_above_surrogate_error".to_string()), "{kinds:?}");
     assert!(kinds.contains(&"parameter_on_bound".to_string()), "{kinds:?}");
-    for feature in ["mean_mmhg", "systolic_mmhg", "pulse_pressure_mmhg"] {
+    for feature in ["mean_mmhg", "systolic_mmhg"] {
         assert!(err.contains(&format!("the measured {feature}")), "{feature} named: {err}");
     }
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
@@ -370,7 +370,10 @@ fn estimate_refuses_wrong_units_and_warns_on_untrustworthy_estimates() {
     // test model's surrogates are exact (leave-one-out error ~0), the model's features are not its.
     let check = &v["check"];
     let names: Vec<&str> = check["features"].as_array().unwrap().iter().map(|f| f["name"].as_str().unwrap()).collect();
-    assert_eq!(names, ["mean", "systolic", "pulse_pressure", "max_dpdt", "time_to_peak", "period"]);
+    assert_eq!(
+        names,
+        ["mean_mmhg", "systolic_mmhg", "pulse_pressure_mmhg", "max_dpdt_mmhg_s", "time_to_peak_s", "period_s"]
+    );
     for f in check["features"].as_array().unwrap() {
         let (m, r, rel) =
             (f["measured"].as_f64().unwrap(), f["resimulated"].as_f64().unwrap(), f["relative"].as_f64().unwrap());

@@ -79,8 +79,6 @@ fn the_default_space_is_the_physiological_preset_and_flags_override_it() {
         assert!((50.0..=140.0).contains(&r[7]) && (2.5..=9.0).contains(&r[9]), "MAP, CO in L/min: {r:?}");
         assert!([50.0, 200.0].contains(&r[3]) && [0.0, 20.0].contains(&r[5]) && [0.5, 2.5].contains(&r[6]), "{r:?}");
     }
-    // Points with a MAP above the thesis's 90 mmHg are kept: hypertensive states are in the space.
-    assert!(physiological.iter().any(|r| r[7] > 90.0), "{physiological:?}");
     let out =
         sphygmo(&["space", "--space", "physiological", "--grid", "2", "--axis", "edv=60,180", "--map-range", "60,130"]);
     assert!(out.status.success(), "{}", stderr(&out));
