@@ -48,7 +48,7 @@ pub struct ScreenedSpaceArgs {
     /// 50–90 mmHg, CO 50–110 ml/s. --axis, --map-range and --co-range override the preset's values.
     #[arg(long = "space", default_value = "physiological", value_name = "PRESET",
           value_parser = ["physiological", "thesis"])]
-    pub preset: String,
+    pub space_preset: String,
     /// Grid points per axis, endpoints included (2–16); 4 gives the thesis's 4⁶ = 4096 points.
     #[arg(long, default_value_t = 4, value_name = "N")]
     pub grid: usize,
@@ -76,7 +76,7 @@ impl ScreenedSpaceArgs {
 
     /// The preset named by --space.
     pub fn preset(&self) -> Result<SpacePreset> {
-        Ok(SpacePreset::parse(&self.preset).context("--space")?)
+        Ok(SpacePreset::parse(&self.space_preset).context("--space")?)
     }
 
     /// The parameter space, its grid and the screening criteria, checked.

@@ -519,8 +519,8 @@ fn estimate_names_underdetermined_fits_repeated_fixes_small_pulses_and_ambiguous
         "{err}"
     );
     // The 1 kHz clean pulse is not named.
-    let (out, _) = estimate_exits(&["--library", l, "--waveform", &clean, "--json", "--no-check"], 0);
-    assert!(!warning_kinds(&out).contains(&"low_sampling_rate".to_string()), "{out}");
+    let (fine, _) = estimate_exits(&["--library", l, "--waveform", &clean, "--json", "--no-check"], 0);
+    assert!(!warning_kinds(&fine).contains(&"low_sampling_rate".to_string()), "{fine}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["beats"], 1, "one declared periodic beat: {out}");
     assert!(v["parameters"]["hr"]["value"].as_f64().unwrap().is_finite());
