@@ -57,6 +57,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         shepard: ShepardOptions::default(),
         inversion: InversionOptions::default(),
         posterior: Some(PosteriorRequest::default()),
+        hr_from_period: true,
     };
     let result = estimate_from_pulse(&library, &pulse, dt, &request)?;
     println!("{:<10} {:>10} {:>10} {:>23}  unit", "parameter", "true", "estimate", "90 % credible interval");

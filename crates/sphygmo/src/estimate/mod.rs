@@ -7,6 +7,8 @@
 //!   features (Section 4.4), with its versioned JSON format.
 //! - [`pulse`]: the estimate from one measured pressure pulse, end to end, with every warning;
 //! - [`mcmc`]: the posterior over the surrogates sampled by the affine-invariant ensemble sampler (issue #16);
+//! - [`check`]: the checked answer: the library's model re-run at the estimate, its features against the measured
+//!   ones (issue #16).
 //! - [`posterior`]: the uncertainty of an estimate: posterior medians, 90 % credible intervals, correlations and
 //!   trade-offs, and a verdict per parameter (issue #16).
 //! - [`shepard`]: Renka's modified quadratic Shepard interpolation in n dimensions, the surrogates of Section 4.5.2.
@@ -19,6 +21,7 @@
 //! - `test_model` (with the `test-utils` feature, and in the crate's tests): quadratic features and a library of
 //!   them, whose inversion is known exactly.
 
+pub mod check;
 pub mod inversion;
 pub mod library;
 pub mod mcmc;
@@ -38,5 +41,5 @@ pub use sensitivity::{
 };
 pub use space::{
     evaluate, model_parameters, screen, Axis, EstimationPoint, Grid, Outcome, ParameterSpace, ScreenedPoint, Screening,
-    ScreeningCriteria, SpaceError,
+    ScreeningCriteria, SpaceError, SpacePreset,
 };
