@@ -14,7 +14,11 @@ use crate::space_cmd::{round_sig, ScreenedSpaceArgs};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use sphygmo::estimate::library::{plan, Library, LibraryHeader, LibraryPhysics, LibraryPoint, LibraryRun};
+use sphygmo::estimate::library::{
+    plan, Library, LibraryHeader, LibraryPhysics, LibraryPoint, LibraryRun, OthersPerturbation,
+};
+use sphygmo::estimate::holdout::holdout_discrepancy;
+use sphygmo::estimate::inversion::Surrogates;
 use sphygmo::estimate::Axis;
 use sphygmo::network::Network;
 use sphygmo::solver::SolverOptions;
@@ -33,6 +37,11 @@ pub enum LibraryCommand {
     /// Merge library folders (the shards of one library) into a new whole library: run files copied byte for
     /// byte, the Parquet table written; fails (after writing) if points are missing, unless --partial.
     Merge(MergeArgs),
+    /// Measure the library's model discrepancy (issue #16): K hold-out cases of the full closed-loop model with the
+    /// other parameters perturbed, no noise; per feature and site, the RMS relative residual between the simulated
+    /// features and the surrogates' prediction at the true parameters. Written to DIR/discrepancy.json (whole,
+    /// versioned, with the library's identity so that a stale one is detected).
+    Calibrate(CalibrateArgs),
     /// Summarize a library: its physics, points, finished, failed, missing and unreadable runs, run times, sites,
     /// network content hash, shard, and whether its Parquet table is current.
     Show {
@@ -75,6 +84,15 @@ pub struct BuildArgs {
     /// The screened space (as `sphygmo space`; the screening uses the reduced lumped model).
     #[command(flatten)]
     pub screened: ScreenedSpaceArgs,
+    /// Run every point with the other (non-estimated) parameters of Table 4.1 each multiplied by a factor uniform
+    /// in [1 − F, 1 + F] (clamped into their allowed ranges; the thesis's Tables 4.15–4.17 protocol), drawn from
+    /// --perturb-seed and the point's grid index, so that the surrogates carry the spread the unknown arteries
+    /// cause. Recorded in the library's header.
+    #[arg(long, value_name = "F", value_parser = crate::selftest_cmd::parse_fraction)]
+    pub perturb_others: Option<f64>,
+    /// Seed of --perturb-others.
+    #[arg(long, default_value_t = 1, value_name = "S", requires = "perturb_others")]
+    pub perturb_seed: u64,
 }
 
 impl BuildArgs {
@@ -91,6 +109,35 @@ impl BuildArgs {
         Ok(LibraryPhysics::from_options(&options)?)
     }
 }
+
+#[derive(Args)]
+pub struct CalibrateArgs {
+    /// The library directory (only discrepancy.json is written into it).
+    #[arg(long, value_name = "DIR")]
+    pub library: PathBuf,
+    #[command(flatten)]
+    pub network: NetworkArg,
+    /// Hold-out cases (full closed-loop runs).
+    #[arg(long, default_value_t = 20, value_name = "K")]
+    pub cases: usize,
+    /// The other parameters' perturbation, each ×U[1 − F, 1 + F] (as `selftest --perturb-others`).
+    #[arg(long, default_value_t = 0.15, value_name = "F", value_parser = crate::selftest_cmd::parse_fraction)]
+    pub perturb_others: f64,
+    /// Seed of the cases.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Sites whose surrogates are calibrated (repeatable; default radial).
+    #[arg(long = "site", value_name = "SITE")]
+    pub sites: Vec<String>,
+    /// Cases run at a time (a rayon pool); each run is single-threaded.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub threads: usize,
+    #[command(flatten)]
+    pub common: crate::estimate_cmd::EstimationArgs,
+}
+
+/// The calibration's file in a library folder.
+pub const DISCREPANCY_FILE: &str = "discrepancy.json";
 
 #[derive(Args)]
 pub struct MergeArgs {
@@ -110,6 +157,7 @@ pub fn run(cmd: LibraryCommand) -> Result<ExitCode> {
     match cmd {
         LibraryCommand::Build(args) => build(args),
         LibraryCommand::Merge(args) => merge(args),
+        LibraryCommand::Calibrate(args) => calibrate(args),
         LibraryCommand::Show { library } => show(library.path()?),
     }
 }
@@ -156,6 +204,12 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
     if args.beats < 2 {
         bail!("--beats must be at least 2");
     }
+    let perturbation = match args.perturb_others {
+        None => None,
+        // Validated into [0, 1] by the parser; 0 is the nominal parameters.
+        Some(f) if f > 0.0 => Some(OthersPerturbation { fraction: f, seed: args.perturb_seed }),
+        Some(_) => None,
+    };
     let net = args.network.load()?;
     let physics = args.library_physics(&net)?;
     let (_space, grid, criteria) = args.screened.resolve()?;
@@ -166,7 +220,10 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
 
     let started = Instant::now();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build()?;
-    let header = pool.install(|| plan(&net, physics, &grid, criteria)).context("the screening cannot run")?;
+    let header = pool
+        .install(|| plan(&net, physics, &grid, criteria))
+        .context("the screening cannot run")?
+        .with_perturbation(perturbation);
     println!(
         "screened {} grid points in the reduced lumped model: {} kept ({:.1} s)",
         grid.len(),
@@ -266,6 +323,45 @@ fn build(args: BuildArgs) -> Result<ExitCode> {
     // The folder's manifest records the header (which lists the points; each run file is checked against it on
     // reading) and the table, with the build's command and the network's file hash.
     record(&args.out, "library build", &[InputRecord::network(args.network.network.as_deref())?])?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn calibrate(args: CalibrateArgs) -> Result<ExitCode> {
+    if args.cases == 0 || args.cases > 10_000 {
+        bail!("--cases must lie in 1..=10000, got {}", args.cases);
+    }
+    if args.threads == 0 || args.threads > 256 {
+        bail!("--threads must lie in 1..=256, got {}", args.threads);
+    }
+    let library = load_library(&args.library)?;
+    let net = library_network(&args.network, &library)?;
+    let features = args.common.features()?;
+    let sites = if args.sites.is_empty() { vec!["radial".to_string()] } else { args.sites.clone() };
+    let mut built = Vec::new();
+    for site in &sites {
+        built.push((site.clone(), Surrogates::build(&library, site, &features, args.common.shepard())?));
+    }
+    let surrogates: Vec<(String, &Surrogates)> = built.iter().map(|(s, x)| (s.clone(), x)).collect();
+    let started = Instant::now();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build()?;
+    let d = pool.install(|| holdout_discrepancy(&net, &library, &surrogates, args.cases, args.perturb_others, args.seed))?;
+    let path = args.library.join(DISCREPANCY_FILE);
+    sphygmo_store::write_atomic(&path, serde_json::to_string_pretty(&d)?.as_bytes())?;
+    println!(
+        "{} of {} hold-out cases made (full model, other parameters ±{} %, seed {}) in {:.1} s; written {}",
+        d.cases_made,
+        d.cases,
+        100.0 * d.perturb_others,
+        d.seed,
+        started.elapsed().as_secs_f64(),
+        path.display()
+    );
+    for site in &d.sites {
+        println!("  {} ({} cases in the surrogates' support): RMS relative residual", site.site, site.cases_used);
+        for (f, r) in site.features.iter().zip(&site.relative_rms) {
+            println!("    {f:<22} {:>7.2} %", 100.0 * r);
+        }
+    }
     Ok(ExitCode::SUCCESS)
 }
 
@@ -376,6 +472,13 @@ fn show(dir: &Path) -> Result<ExitCode> {
     print!("{}", summary(&library));
     println!("{}", space_line(&library.header));
     println!("sites: {}", library.header.sites.join(", "));
+    if let Some(p) = library.header.perturb_others {
+        println!(
+            "other parameters: each run's drawn within ±{} % of nominal (seed {}; `sphygmo selftest --perturb-others`)",
+            100.0 * p.fraction,
+            p.seed
+        );
+    }
     match &library.header.network_hash {
         Some(h) => println!("network content: {h}"),
         None => println!(

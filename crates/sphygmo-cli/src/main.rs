@@ -15,6 +15,7 @@ mod output;
 mod plot;
 mod report;
 mod screen_cmd;
+mod holdout_cmd;
 mod selftest_cmd;
 mod simulate_cmd;
 mod space_cmd;

@@ -30,9 +30,26 @@ pub struct SelftestArgs {
     pub library: PathBuf,
     #[command(flatten)]
     pub network: NetworkArg,
-    /// `thesis` (the 19 cases of Table 4.7) or a number N of random points of the physiological space.
-    #[arg(long, default_value = "thesis", value_name = "thesis|N")]
-    pub cases: String,
+    /// `thesis` (the 19 cases of Table 4.7) or a number N of random points of the physiological space (default:
+    /// `thesis` with --truth reduced, 20 with --truth full).
+    #[arg(long, value_name = "thesis|N")]
+    pub cases: Option<String>,
+    /// The model that makes the cases: `reduced`, the library's own (the optimistic case of Section 4.5.4), or
+    /// `full`, the closed-loop model as `simulate` runs it, with EDV read as the LV's end-diastolic volume and CVP
+    /// as the last beat's mean venous pressure.
+    #[arg(long, value_enum, default_value_t = TruthArg::Reduced)]
+    pub truth: TruthArg,
+    /// White noise added to each case's record (8 beats of its periodic beat): standard deviation P % of the
+    /// pulse pressure per sample.
+    #[arg(long, default_value_t = 0.0, value_name = "P", value_parser = parse_noise_percent)]
+    pub noise_percent: f64,
+    /// A linear baseline drift of D mmHg over the record.
+    #[arg(long, default_value_t = 0.0, value_name = "D", value_parser = parse_drift_mmhg)]
+    pub drift_mmhg: f64,
+    /// Multiply each of the other (non-estimated) parameters of Table 4.1 by a factor uniform in [1 − F, 1 + F]
+    /// per case (the thesis's Tables 4.15–4.17 protocol).
+    #[arg(long, default_value_t = 0.0, value_name = "F", value_parser = parse_fraction)]
+    pub perturb_others: f64,
     /// Seed of the random cases.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -58,12 +75,48 @@ pub struct SelftestArgs {
     pub json: bool,
 }
 
+fn parse_bounded(text: &str, what: &str, max: f64) -> Result<f64, String> {
+    let v: f64 = text.trim().parse().map_err(|_| format!("`{text}` is not a number"))?;
+    if !v.is_finite() || !(0.0..=max).contains(&v) {
+        return Err(format!("{what} must be a finite number in [0, {max}], got {text}"));
+    }
+    Ok(v)
+}
+
+/// `--noise-percent P`: 0–50 % of the pulse pressure.
+pub(crate) fn parse_noise_percent(text: &str) -> Result<f64, String> {
+    parse_bounded(text, "the noise (% of the pulse pressure)", 50.0)
+}
+
+/// `--drift-mmhg D`: 0–100 mmHg.
+pub(crate) fn parse_drift_mmhg(text: &str) -> Result<f64, String> {
+    parse_bounded(text, "the drift (mmHg)", 100.0)
+}
+
+/// `--perturb-others F`: a fraction in [0, 1] (each parameter ×U[1 − F, 1 + F]).
+pub(crate) fn parse_fraction(text: &str) -> Result<f64, String> {
+    parse_bounded(text, "the perturbation fraction F", 1.0)
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TruthArg {
+    Reduced,
+    Full,
+}
+
+impl SelftestArgs {
+    /// Whether the hold-out path runs (any of the new modes): cases estimated from a record as `estimate` does.
+    fn holdout(&self) -> bool {
+        self.truth == TruthArg::Full || self.noise_percent != 0.0 || self.drift_mmhg != 0.0 || self.perturb_others != 0.0
+    }
+}
+
 /// A point as JSON in clinical units, keyed by the column names (`elv_max_mmhg_ml`, `omega_percent`, ...).
-fn clinical_json(p: &EstimationPoint) -> serde_json::Value {
+pub(crate) fn clinical_json(p: &EstimationPoint) -> serde_json::Value {
     p.clinical().into_iter().map(|(name, v)| (name.to_string(), serde_json::json!(v))).collect()
 }
 
-fn opt(v: Option<f64>, width: usize, decimals: usize) -> String {
+pub(crate) fn opt(v: Option<f64>, width: usize, decimals: usize) -> String {
     match v {
         Some(v) => format!("{v:>width$.decimals$}"),
         None => format!("{:>width$}", "-"),
@@ -86,7 +139,10 @@ pub fn run(args: SelftestArgs) -> Result<ExitCode> {
         fixed[axis_by_flag(name).with_context(|| format!("--fix {name}"))?.index()] = true;
     }
     let space = library.header.space();
-    let cases = match args.cases.trim() {
+    if args.holdout() {
+        return crate::holdout_cmd::run(&args, &library, &net, &base, fixed, features);
+    }
+    let cases = match args.cases.as_deref().unwrap_or("thesis").trim() {
         "thesis" => thesis_cases(),
         n => {
             let n: usize = n.parse().with_context(|| format!("--cases `{n}` is neither `thesis` nor a number"))?;

@@ -144,3 +144,28 @@ fn an_inflow_that_stops_in_diastole_runs() {
     assert!(out.status.success(), "{}", stderr(&out));
     std::fs::remove_dir_all(dir).ok();
 }
+
+/// The hold-out self-test's and the calibration's noise, drift and perturbation: refused by the parser (clap's
+/// usage error, exit 2) with the range named, before any library is read.
+#[test]
+fn holdout_noise_drift_and_perturbation_outside_their_ranges_are_refused() {
+    let usage = |args: &[&str], needle: &str| {
+        let out = sphygmo(args);
+        let e = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {e}");
+        assert!(!e.contains("panicked"), "{args:?}: {e}");
+        assert!(e.contains(needle), "{args:?}: expected `{needle}` in: {e}");
+    };
+    let lib = ["selftest", "--library", "/nonexistent"];
+    let with = |extra: &[&'static str]| -> Vec<&'static str> { lib.iter().copied().chain(extra.iter().copied()).collect() };
+    usage(&with(&["--noise-percent=-1"]), "the noise (% of the pulse pressure) must be a finite number in [0, 50]");
+    usage(&with(&["--noise-percent", "NaN"]), "must be a finite number in [0, 50], got NaN");
+    usage(&with(&["--noise-percent", "lots"]), "`lots` is not a number");
+    usage(&with(&["--drift-mmhg=-0.5"]), "the drift (mmHg) must be a finite number in [0, 100]");
+    usage(&with(&["--drift-mmhg", "inf"]), "the drift (mmHg) must be a finite number in [0, 100], got inf");
+    usage(&with(&["--perturb-others", "1.5"]), "the perturbation fraction F must be a finite number in [0, 1]");
+    usage(&with(&["--perturb-others", "NaN"]), "the perturbation fraction F must be a finite number in [0, 1]");
+    usage(&with(&["--perturb-others=-0.1"]), "the perturbation fraction F must be a finite number in [0, 1]");
+    usage(&["library", "calibrate", "--library", "/nonexistent", "--perturb-others", "2"], "fraction F must be");
+    usage(&["library", "build", "--out", "/nonexistent", "--perturb-others", "1.01"], "fraction F must be");
+}

@@ -339,6 +339,31 @@ pub struct LibraryHeader {
     /// library's header is as it was before shards existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shard: Option<Shard>,
+    /// The other (non-estimated) parameters drawn for every run ([`OthersPerturbation`]); absent for a library on
+    /// the network's nominal parameters, so that such a library's header is as it was before the option existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub perturb_others: Option<OthersPerturbation>,
+}
+
+/// A library whose runs each draw the other parameters by [`super::holdout::perturb_others`] (issue #16): every
+/// one of [`super::holdout::PERTURBED_PARAMETERS`] times a factor uniform in [1 − `fraction`, 1 + `fraction`],
+/// from a stream seeded by `seed` and the point's grid index ([`super::holdout::stream_rng`], stream 0), so that a
+/// resumed or sharded build makes the same runs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OthersPerturbation {
+    pub fraction: f64,
+    pub seed: u64,
+}
+
+impl OthersPerturbation {
+    /// The parameters of grid point `index`'s run: `nominal` perturbed.
+    pub fn parameters(&self, nominal: &Parameters, index: usize) -> Parameters {
+        super::holdout::perturb_others(
+            nominal,
+            self.fraction,
+            &mut super::holdout::stream_rng(self.seed, index as u64, 0),
+        )
+    }
 }
 
 impl LibraryHeader {
@@ -369,7 +394,13 @@ impl LibraryHeader {
             features: FeatureSettings::of(features),
             points,
             shard: None,
+            perturb_others: None,
         }
+    }
+
+    /// The same header with its runs' other parameters drawn by `perturbation` (`None`: the nominal ones).
+    pub fn with_perturbation(self, perturbation: Option<OthersPerturbation>) -> LibraryHeader {
+        LibraryHeader { perturb_others: perturbation, ..self }
     }
 
     /// The same header for shard `shard` of the library (`None`: the whole library).
@@ -392,7 +423,11 @@ impl LibraryHeader {
     /// the header's physics and feature options, the run marked with the library's [`LibraryHeader::identity`].
     /// What a build's worker calls, in the CLI and in Python alike.
     pub fn run(&self, network: &Network, point: LibraryPoint) -> LibraryRun {
-        let base = Parameters::nominal(network);
+        let nominal = Parameters::nominal(network);
+        let base = match &self.perturb_others {
+            Some(p) => p.parameters(&nominal, point.index),
+            None => nominal,
+        };
         let run = run_point(network, &base, &self.physics, &self.features.options(), point);
         LibraryRun { library: Some(self.identity()), ..run }
     }
@@ -438,13 +473,17 @@ impl LibraryHeader {
     /// What makes runs of this library comparable: the network's content, the physics, the sites and the feature
     /// options (FNV-1a 64 of them as JSON). Every run file records it; a run with another is another library's.
     pub fn identity(&self) -> String {
-        let json = serde_json::json!({
+        let mut json = serde_json::json!({
             "network": self.network,
             "network_hash": self.network_hash,
             "physics": self.physics,
             "sites": self.sites,
             "features": self.features,
         });
+        // Only when present, so that a library without it keeps its identity.
+        if let Some(p) = &self.perturb_others {
+            json["perturb_others"] = serde_json::json!(p);
+        }
         format!("fnv1a64:{:016x}", fnv1a64(json.to_string().as_bytes()))
     }
 
@@ -522,6 +561,10 @@ impl LibraryHeader {
             ),
         )?;
         differ("feature options", format!("{:?}", self.features), format!("{:?}", other.features))?;
+        let perturbation = |p: &Option<OthersPerturbation>| {
+            p.map_or("none".to_string(), |p| format!("fraction {}, seed {}", p.fraction, p.seed))
+        };
+        differ("perturbation of the other parameters", perturbation(&self.perturb_others), perturbation(&other.perturb_others))?;
         differ("point set", format!("{} points", self.points.len()), format!("{} points", other.points.len()))?;
         if self.points != other.points {
             return Err(LibraryError::Mismatch {
@@ -893,6 +936,40 @@ mod tests {
         assert_eq!(Library::new(h.clone(), vec![run]).unwrap_err(), LibraryError::ForeignRun { index: 6 });
         let bad = LibraryHeader { version: 99, ..h };
         assert!(bad.check_format().unwrap_err().to_string().contains("version 99"));
+    }
+
+    /// A header without the perturbation reads and writes as before (no field, the same identity); with it, a
+    /// resume with another value is refused naming it, and each point's runs draw their own, reproducible,
+    /// parameters.
+    #[test]
+    fn the_other_parameters_perturbation_is_an_optional_header_field() {
+        let net = standard_case();
+        let space = ParameterSpace::thesis();
+        let pts = vec![LibraryPoint { index: 5, point: space.grid(4).unwrap().point(5) }];
+        let h = LibraryHeader::new(&net, fast(), &space, 4, ScreeningCriteria::default(), &FeatureOptions::default(), pts);
+        let text = serde_json::to_string(&h).unwrap();
+        assert!(!text.contains("perturb_others"), "{text}");
+        let back: LibraryHeader = serde_json::from_str(&text).unwrap();
+        assert_eq!(back.perturb_others, None);
+        assert_eq!(serde_json::to_string(&back).unwrap(), text);
+        let p = Some(OthersPerturbation { fraction: 0.15, seed: 3 });
+        let perturbed = h.clone().with_perturbation(p);
+        assert_eq!(perturbed.with_perturbation(None).identity(), h.identity());
+        let perturbed = h.clone().with_perturbation(p);
+        assert_ne!(perturbed.identity(), h.identity());
+        let text = serde_json::to_string(&perturbed).unwrap();
+        assert_eq!(serde_json::from_str::<LibraryHeader>(&text).unwrap(), perturbed);
+        for (a, b) in [(&h, &perturbed), (&perturbed, &h)] {
+            let e = a.compatible(b).unwrap_err().to_string();
+            assert!(e.contains("perturbation of the other parameters"), "{e}");
+        }
+        let other_seed = h.clone().with_perturbation(Some(OthersPerturbation { fraction: 0.15, seed: 4 }));
+        assert!(perturbed.compatible(&other_seed).is_err());
+        let nominal = Parameters::nominal(&net);
+        let q = p.unwrap();
+        assert_eq!(q.parameters(&nominal, 5), q.parameters(&nominal, 5));
+        assert_ne!(q.parameters(&nominal, 5), q.parameters(&nominal, 6));
+        assert_ne!(q.parameters(&nominal, 5), nominal);
     }
 
     #[test]

@@ -14,10 +14,13 @@
 //! - [`screening`]: the one-at-a-time screening of Table 4.1's 27 parameters (Section 4.2.2, Table 4.2).
 //! - [`sensitivity`]: global sensitivity (issue #15): the Saltelli design over the unit hypercube from an
 //!   Owen-scrambled Sobol' sequence, first-order and total Sobol indices with bootstrap confidence intervals.
+//! - [`holdout`]: the hold-out self-tests of issue #16: full-model truth, noise and drift, the other parameters
+//!   perturbed ([`holdout::perturb_others`], also the library's option), and the hold-out model discrepancy.
 //! - [`selftest`]: the self-test of Section 4.5.4 on the thesis's Table 4.7 or on random physiological points.
 //! - `test_model` (with the `test-utils` feature, and in the crate's tests): quadratic features and a library of
 //!   them, whose inversion is known exactly.
 
+pub mod holdout;
 pub mod inversion;
 pub mod library;
 pub mod posterior;
