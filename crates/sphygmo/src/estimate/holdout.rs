@@ -97,6 +97,10 @@ pub fn stream_rng(seed: u64, index: u64, stream: u64) -> SplitMix64 {
 pub fn perturb_others(base: &Parameters, fraction: f64, rng: &mut SplitMix64) -> Parameters {
     let fraction = if fraction.is_finite() { fraction.clamp(0.0, 1.0) } else { 0.0 };
     let mut p = base.clone();
+    if fraction == 0.0 {
+        // Nothing moves (and an unset optional parameter, e.g. creep_amplitude, stays unset).
+        return p;
+    }
     for name in PERTURBED_PARAMETERS {
         let (Some(info), Some(nominal)) = (parameter_info(name), base.get(name)) else { continue };
         let u = 2.0 * rng.uniform() - 1.0;
