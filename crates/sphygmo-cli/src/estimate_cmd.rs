@@ -77,9 +77,6 @@ pub struct EstimateArgs {
     /// standard error and the exit code is 0.
     #[arg(long)]
     pub strict: bool,
-    /// Estimate the heart rate with the others, rather than fix it at 60 / the measured mean beat period.
-    #[arg(long)]
-    pub free_hr: bool,
     /// Skip the check (re-running the library's model at the estimate, one run, and comparing its features with the
     /// measured ones).
     #[arg(long)]
@@ -114,6 +111,9 @@ pub struct EstimationArgs {
     /// Nodes within each Shepard radius of influence (N_w); default 54.
     #[arg(long, value_name = "N")]
     pub nw: Option<usize>,
+    /// Estimate the heart rate with the others, rather than fix it at 60 / the measured mean beat period.
+    #[arg(long)]
+    pub free_hr: bool,
     /// Skip the posterior (the 90 % credible intervals, correlations and verdicts): the point estimate only.
     #[arg(long)]
     pub no_intervals: bool,
@@ -330,8 +330,13 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
         scaling,
         shepard: args.common.shepard(),
         inversion: args.common.inversion()?,
-        posterior: args.common.posterior(None)?,
-        hr_from_period: !args.free_hr,
+        posterior: args.common.posterior(crate::library_cmd::load_discrepancy(
+            &args.library,
+            &library,
+            &args.site,
+            &features,
+        )?)?,
+        hr_from_period: !args.common.free_hr,
     };
     let result = estimate_from_pulse(&library, &pressure, sampling.dt, &request).map_err(|e| match e {
         EstimationError::Pulse(_) => anyhow::Error::new(e)
