@@ -2,7 +2,9 @@
 //!
 //! The pulse is one column of a waveform CSV (a `time_s` column and pressure in mmHg, as `simulate` writes or as
 //! exported from a monitor); its features are read over all its complete beats and averaged, with the library's
-//! feature options. With `--wave-speed-cm-s` and `--height-cm` the features are first moved to the model's scale
+//! feature options. Several signals at once (issue #16): `--pulse SITE=FILE[:COL]` repeated (pressure at several
+//! sites) and `--velocity SITE=FILE[:COL]` (cm/s), one surrogate per (site, feature) and the misfit (5.1) summed
+//! over them; `--features` takes the shape and velocity features too. With `--wave-speed-cm-s` and `--height-cm` the features are first moved to the model's scale
 //! by (4.3.1)–(4.3.5) (c0 = 462 cm/s, L = 165 cm) and the estimates moved back to the patient's.
 //!
 //! Refused (exit 1): a time column that is not in seconds (e.g. in ms), a pressure that is not plausibly in mmHg
@@ -17,8 +19,11 @@ use crate::network_cmd::NetworkArg;
 use crate::waveform_csv::Waveforms;
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use sphygmo::estimate::inversion::{EstimationError, Feature, InversionOptions, Scaling, THESIS_FEATURES};
-use sphygmo::estimate::pulse::{estimate_from_pulse, PulseRequest, PulseWarning, WarningSubject};
+use sphygmo::estimate::inversion::{
+    EstimationError, Feature, InversionOptions, Observable, Scaling, SignalKind, SHAPE_FEATURES, THESIS_FEATURES,
+    VELOCITY_FEATURES,
+};
+use sphygmo::estimate::pulse::{estimate_from_signals, MeasuredSignal, PulseRequest, PulseWarning, WarningSubject};
 use sphygmo::estimate::shepard::ShepardOptions;
 use sphygmo::estimate::{Axis, EstimationPoint};
 use std::fmt::Write as _;
@@ -33,9 +38,21 @@ pub struct EstimateArgs {
     #[command(flatten)]
     pub network: NetworkArg,
     /// The waveform CSV: a time column (s, sampled at 20 Hz or more; below 100 Hz with a warning) and pressure
-    /// columns (mmHg). Beats are detected up to 200 bpm (a faster pulse is read at half its rate).
+    /// columns (mmHg). Beats are detected up to 200 bpm (a faster pulse is read at half its rate). Or give the
+    /// pulse(s) with --pulse.
     #[arg(long, value_name = "FILE.csv")]
-    pub waveform: PathBuf,
+    pub waveform: Option<PathBuf>,
+    /// A pressure pulse at a library site, SITE=FILE[:COL] (mmHg; COL by default `{SITE}_pressure_mmhg`),
+    /// instead of --waveform/--site/--column; repeatable for several sites at once (e.g. `--pulse radial=r.csv
+    /// --pulse carotid=c.csv:p_mmhg`): the pressure features of --features are matched at every site, the misfit
+    /// (5.1) summed over them.
+    #[arg(long = "pulse", value_name = "SITE=FILE[:COL]", conflicts_with_all = ["waveform", "column"])]
+    pub pulse: Vec<String>,
+    /// A blood velocity at a library site, SITE=FILE[:COL] (cm/s, e.g. Doppler; COL by default
+    /// `{SITE}_velocity_cm_s`; repeatable): adds the velocity features of --features (by default peak_velocity,
+    /// mean_velocity, time_to_peak_velocity) at that site. Needs a library built with velocity beats.
+    #[arg(long = "velocity", value_name = "SITE=FILE[:COL]")]
+    pub velocity: Vec<String>,
     /// The measurement site (one of the library's sites); the column read is `{site}_pressure_mmhg` unless
     /// `--column` names another.
     #[arg(long, default_value = "radial")]
@@ -84,7 +101,12 @@ pub struct EstimationArgs {
     /// The features to match, comma-separated, from: mean, systolic, diastolic, pulse_pressure (pp), max_dpdt,
     /// time_to_peak, period, time_to_notch (notch), inflection_time (the systolic inflection, s) and
     /// augmentation_index (aix; dimensionless, and matched relatively like the others, so poor near zero). A
-    /// pulse or library run without the feature (no notch, no inflection) cannot use it. Default: the thesis's six
+    /// pulse or library run without the feature (no notch, no inflection) cannot use it. The beat's shape
+    /// (issue #16; dimensionless): harmonic2_re, harmonic2_im, harmonic3_re, harmonic3_im, harmonic4_re,
+    /// harmonic4_im (1 + the real or imaginary part of H_k/H_1 phase-normalized: c_k = (|H_k|/|H_1|)
+    /// e^{i(φ_k − kφ_1)}), harmonic2_amplitude .. harmonic4_amplitude (|c_k|); `shape` = the six parts. A velocity
+    /// beat's (needs a velocity signal and a library with velocity beats): peak_velocity (cm/s), mean_velocity
+    /// (cm/s, VTI / period), time_to_peak_velocity (s); `velocity` = the three. Default: the thesis's six
     /// (Section 4.5.4): mean, systolic, pulse_pressure, max_dpdt, time_to_peak, period.
     #[arg(long, value_delimiter = ',', value_name = "LIST")]
     pub features: Vec<String>,
@@ -106,14 +128,24 @@ impl EstimationArgs {
         }
         let mut out = Vec::new();
         for f in &self.features {
-            let feature = Feature::parse(f).with_context(|| {
-                let known: Vec<&str> = Feature::ALL.iter().map(|f| f.name()).collect();
-                format!("--features: unknown feature `{f}`; known: {}", known.join(", "))
-            })?;
-            if out.contains(&feature) {
-                bail!("--features: `{f}` is given twice");
+            let group: Vec<Feature> = match f.trim() {
+                "shape" => SHAPE_FEATURES.to_vec(),
+                "velocity" => VELOCITY_FEATURES.to_vec(),
+                "thesis" => THESIS_FEATURES.to_vec(),
+                name => vec![Feature::parse(name).with_context(|| {
+                    let known: Vec<&str> = Feature::ALL.iter().map(|f| f.name()).collect();
+                    format!(
+                        "--features: unknown feature `{f}`; known: {} (and the groups thesis, shape, velocity)",
+                        known.join(", ")
+                    )
+                })?],
+            };
+            for feature in group {
+                if out.contains(&feature) {
+                    bail!("--features: `{}` is given twice", feature.name());
+                }
+                out.push(feature);
             }
-            out.push(feature);
         }
         Ok(out)
     }
@@ -177,6 +209,69 @@ pub fn describe_point(p: &EstimationPoint) -> Vec<(String, f64, &'static str)> {
         .collect()
 }
 
+/// A signal given as `SITE=FILE[:COL]` (`--pulse`, `--velocity`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SignalSpec {
+    pub site: String,
+    pub file: PathBuf,
+    /// The column, if not the site's default.
+    pub column: Option<String>,
+}
+
+/// Parse `SITE=FILE[:COL]` for `flag`; the site must be one of `sites` (the library's). A `:` followed by a path
+/// separator (a Windows drive, `C:\x.csv`) belongs to the file.
+pub fn parse_signal_spec(flag: &str, spec: &str, sites: &[String]) -> Result<SignalSpec> {
+    let (site, rest) = spec
+        .split_once('=')
+        .with_context(|| format!("{flag} `{spec}` is not SITE=FILE[:COL] (e.g. {flag} radial=pulse.csv:p_mmhg)"))?;
+    let site = site.trim();
+    if site.is_empty() || rest.trim().is_empty() {
+        bail!("{flag} `{spec}`: the site and the file must both be given (SITE=FILE[:COL])");
+    }
+    if !sites.iter().any(|s| s == site) {
+        bail!("{flag} `{spec}`: unknown site `{site}`; the library's sites are {}", sites.join(", "));
+    }
+    let (file, column) = match rest.rsplit_once(':') {
+        Some((file, col)) if !col.starts_with(['\\', '/']) => {
+            if file.is_empty() || col.trim().is_empty() {
+                bail!("{flag} `{spec}`: an empty file or column around `:` (SITE=FILE[:COL])");
+            }
+            (file, Some(col.trim().to_string()))
+        }
+        _ => (rest, None),
+    };
+    Ok(SignalSpec { site: site.to_string(), file: PathBuf::from(file), column })
+}
+
+/// A signal read from its file: its spec, kind, column, samples and sampling.
+struct ReadSignal {
+    spec: SignalSpec,
+    kind: SignalKind,
+    column: String,
+    samples: Vec<f64>,
+    waveforms: Waveforms,
+    sampling: crate::waveform_csv::Sampling,
+}
+
+fn read_signal(spec: SignalSpec, kind: SignalKind, time: &str) -> Result<ReadSignal> {
+    let w = Waveforms::read(&spec.file)?;
+    let suffix = match kind {
+        SignalKind::Pressure => "_pressure_mmhg",
+        SignalKind::Velocity => "_velocity_cm_s",
+    };
+    let column = match &spec.column {
+        Some(c) => c.clone(),
+        None => w.resolve_site(&spec.site, suffix)?,
+    };
+    let sampling = w.sampling(time, 16)?;
+    let samples = w.column(&column)?;
+    if kind == SignalKind::Pressure {
+        // The library is in mmHg: a pulse in another unit would be matched, confidently, to the wrong state.
+        w.check_mmhg(&column, &samples)?;
+    }
+    Ok(ReadSignal { spec, kind, column, samples, waveforms: w, sampling })
+}
+
 pub fn run(args: EstimateArgs) -> Result<ExitCode> {
     let library = load_library(&args.library)?;
     let net = library_network(&args.network, &library)?;
@@ -190,33 +285,81 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
         }
         _ => bail!("--wave-speed-cm-s and --height-cm go together (the scales c0 and L of (4.3.1)–(4.3.5))"),
     };
-    let w = Waveforms::read(&args.waveform)?;
-    let column = match &args.column {
-        Some(c) => c.clone(),
-        None => w.resolve_site(&args.site, "_pressure_mmhg")?,
-    };
-    let sampling = w.sampling(&args.time, 16)?;
-    let pressure = w.column(&column)?;
-    // The library is in mmHg: a pulse in another unit would be matched, confidently, to the wrong state.
-    w.check_mmhg(&column, &pressure)?;
+    // The signals: the old single pulse (--waveform, --site, --column) or the --pulse list, and the velocities.
+    let sites = &library.header.sites;
+    let mut specs: Vec<(SignalSpec, SignalKind)> = Vec::new();
+    match (&args.waveform, args.pulse.is_empty()) {
+        (Some(file), true) => specs.push((
+            SignalSpec { site: args.site.clone(), file: file.clone(), column: args.column.clone() },
+            SignalKind::Pressure,
+        )),
+        (None, false) => {
+            for p in &args.pulse {
+                specs.push((parse_signal_spec("--pulse", p, sites)?, SignalKind::Pressure));
+            }
+        }
+        (Some(_), false) => bail!("--waveform and --pulse are two ways to give the pulse: use one"),
+        (None, true) => bail!("no pulse: give --waveform FILE (with --site, --column) or --pulse SITE=FILE[:COL]"),
+    }
+    for v in &args.velocity {
+        specs.push((parse_signal_spec("--velocity", v, sites)?, SignalKind::Velocity));
+    }
+    let pressure_features: Vec<Feature> =
+        features.iter().copied().filter(|f| f.signal() == SignalKind::Pressure).collect();
+    let mut velocity_features: Vec<Feature> =
+        features.iter().copied().filter(|f| f.signal() == SignalKind::Velocity).collect();
+    if args.velocity.is_empty() && !velocity_features.is_empty() {
+        bail!("--features: the velocity features need a velocity signal (--velocity SITE=FILE[:COL])");
+    }
+    if velocity_features.is_empty() {
+        velocity_features = VELOCITY_FEATURES.to_vec();
+    }
+    let read: Vec<ReadSignal> =
+        specs.into_iter().map(|(spec, kind)| read_signal(spec, kind, &args.time)).collect::<Result<_>>()?;
+    let signals: Vec<MeasuredSignal<'_>> = read
+        .iter()
+        .map(|r| MeasuredSignal {
+            site: r.spec.site.clone(),
+            kind: r.kind,
+            samples: &r.samples,
+            dt: r.sampling.dt,
+            features: match r.kind {
+                SignalKind::Pressure => pressure_features.clone(),
+                SignalKind::Velocity => velocity_features.clone(),
+            },
+        })
+        .collect();
+    let observables: Vec<Observable> =
+        signals.iter().flat_map(|s| s.features.iter().map(|&f| Observable::new(&s.site, f))).collect();
     let request = PulseRequest {
-        site: args.site.clone(),
-        features: features.clone(),
+        site: read[0].spec.site.clone(),
+        features: pressure_features.clone(),
         fixed,
         scaling,
         shepard: args.common.shepard(),
         inversion: args.common.inversion()?,
     };
-    let result = estimate_from_pulse(&library, &pressure, sampling.dt, &request).map_err(|e| match e {
-        EstimationError::Pulse(_) => anyhow::Error::new(e)
-            .context(format!("{}: cannot read the pulse features of '{column}'", w.path().display())),
+    let result = estimate_from_signals(&library, &signals, &request).map_err(|e| match e {
+        EstimationError::Pulse(_) if read.len() == 1 => anyhow::Error::new(e).context(format!(
+            "{}: cannot read the pulse features of '{}'",
+            read[0].waveforms.path().display(),
+            read[0].column
+        )),
+        EstimationError::Pulse(_) => {
+            let which: Vec<String> =
+                read.iter().map(|r| format!("{} '{}'", r.waveforms.path().display(), r.column)).collect();
+            anyhow::Error::new(e).context(format!("cannot read the features of one of {}", which.join(", ")))
+        }
         other => other.into(),
     })?;
+    let (w, column) = (&read[0].waveforms, read[0].column.clone());
+    let several = read.len() > 1;
     // The library's warnings, the record's sampling, then the pulse's and the fit's, each named by what it concerns.
     let mut warnings: Vec<Warning> = Vec::new();
     let said = |pw: &PulseWarning| {
         let message = match pw.subject {
             WarningSubject::Library => format!("library {}: {}", args.library.display(), pw.message),
+            WarningSubject::Pulse if several => pw.message.clone(),
             WarningSubject::Pulse => format!("{}: '{column}': {}", w.path().display(), pw.message),
             WarningSubject::Fit => pw.message.clone(),
         };
@@ -225,8 +368,13 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
     let (library_warnings, others): (Vec<&PulseWarning>, Vec<&PulseWarning>) =
         result.warnings.iter().partition(|pw| pw.subject == WarningSubject::Library);
     warnings.extend(library_warnings.into_iter().map(said));
-    if let Some(note) = sampling.coarse_note() {
-        warnings.push(Warning { kind: "coarse_sampling", message: format!("{}: {note}", w.path().display()) });
+    for r in &read {
+        if let Some(note) = r.sampling.coarse_note() {
+            let message = format!("{}: {note}", r.waveforms.path().display());
+            if !warnings.iter().any(|w| w.message == message) {
+                warnings.push(Warning { kind: "coarse_sampling", message });
+            }
+        }
     }
     warnings.extend(others.into_iter().map(said));
     for w in &warnings {
@@ -245,15 +393,25 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
                 (name.to_string(), serde_json::json!({"value": value, "unit": unit, "fixed": fixed}))
             })
             .collect();
-        let feats: Vec<serde_json::Value> = features
+        let feats: Vec<serde_json::Value> = observables
             .iter()
             .zip(measured)
             .zip(&estimate.predicted)
-            .map(|((f, m), p)| serde_json::json!({"feature": f.name(), "measured": m, "surrogate": p}))
+            .map(|((o, m), p)| {
+                serde_json::json!({"site": o.site, "feature": o.feature.name(), "measured": m, "surrogate": p})
+            })
+            .collect();
+        let signals_json: Vec<serde_json::Value> = read
+            .iter()
+            .map(|r| {
+                serde_json::json!({"site": r.spec.site, "signal": r.kind.to_string(),
+                    "file": r.waveforms.path().display().to_string(), "column": r.column})
+            })
             .collect();
         let out = serde_json::json!({
-            "site": args.site,
+            "site": read[0].spec.site,
             "column": column,
+            "signals": signals_json,
             "beats": if w.periodic_beat_s().is_some() { 1 } else { set.beats.len() },
             "periodic_beat": w.periodic_beat_s().is_some(),
             "parameters": params,
@@ -274,23 +432,37 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
         Some(period) => format!("1 declared periodic beat of {period} s"),
         None => format!("{} beats", set.beats.len()),
     };
-    let _ = writeln!(
-        s,
-        "{}: '{column}', {beats_said}; {} surrogates from {} library runs at the {} site{}",
-        w.path().display(),
-        features.len(),
-        result.library_runs,
-        args.site,
-        if scaling.is_some() { " (features moved to the model's scale by (4.3.1)–(4.3.5))" } else { "" }
-    );
+    let moved = if scaling.is_some() { " (features moved to the model's scale by (4.3.1)–(4.3.5))" } else { "" };
+    if several {
+        for r in &read {
+            let _ = writeln!(s, "{} {}: {} '{}'", r.spec.site, r.kind, r.waveforms.path().display(), r.column);
+        }
+        let _ = writeln!(
+            s,
+            "first pulse: {beats_said}; {} surrogates from {} library runs, misfit summed over the signals{moved}",
+            observables.len(),
+            result.library_runs,
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "{}: '{column}', {beats_said}; {} surrogates from {} library runs at the {} site{moved}",
+            w.path().display(),
+            observables.len(),
+            result.library_runs,
+            read[0].spec.site,
+        );
+    }
     let _ = writeln!(s, "{:<34} {:>10}  unit", "parameter", "estimate");
     for (k, (name, v, unit)) in describe_point(&point).into_iter().enumerate() {
         let tag = if fixed[k].is_some() { "  (fixed)" } else { "" };
         let _ = writeln!(s, "{name:<34} {v:>10.3}  {unit}{tag}");
     }
-    let _ = writeln!(s, "{:<22} {:>12} {:>12} {:>9}", "feature", "measured", "surrogate", "rel. err");
-    for ((f, m), p) in features.iter().zip(measured).zip(&estimate.predicted) {
-        let _ = writeln!(s, "{:<22} {m:>12.4} {p:>12.4} {:>8.2}%", f.name(), 100.0 * (p - m) / m);
+    let width = if several { 32 } else { 22 };
+    let _ = writeln!(s, "{:<width$} {:>12} {:>12} {:>9}", "feature", "measured", "surrogate", "rel. err");
+    for ((o, m), p) in observables.iter().zip(measured).zip(&estimate.predicted) {
+        let name = if several { o.to_string() } else { o.feature.name().to_string() };
+        let _ = writeln!(s, "{name:<width$} {m:>12.4} {p:>12.4} {:>8.2}%", 100.0 * (p - m) / m);
     }
     let _ = writeln!(
         s,
@@ -302,4 +474,48 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
     }
     print!("{s}");
     Ok(code)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sites() -> Vec<String> {
+        vec!["radial".into(), "carotid".into()]
+    }
+
+    #[test]
+    fn a_signal_is_site_equals_file_with_an_optional_column() {
+        let s = parse_signal_spec("--pulse", "radial=data/r.csv:p_mmhg", &sites()).unwrap();
+        assert_eq!(s, SignalSpec { site: "radial".into(), file: "data/r.csv".into(), column: Some("p_mmhg".into()) });
+        let s = parse_signal_spec("--velocity", "carotid=c.csv", &sites()).unwrap();
+        assert_eq!((s.site.as_str(), s.file.to_str(), s.column), ("carotid", Some("c.csv"), None));
+        // A Windows drive's colon belongs to the file.
+        let s = parse_signal_spec("--pulse", r"radial=C:\data\r.csv", &sites()).unwrap();
+        assert_eq!((s.file.to_str(), s.column), (Some(r"C:\data\r.csv"), None));
+        for (bad, needle) in [
+            ("r.csv", "is not SITE=FILE[:COL]"),
+            ("radial=", "must both be given"),
+            ("=r.csv", "must both be given"),
+            ("radial=r.csv:", "empty file or column"),
+            ("radial=:p", "empty file or column"),
+            ("femoral=f.csv", "unknown site `femoral`; the library's sites are radial, carotid"),
+        ] {
+            let e = parse_signal_spec("--pulse", bad, &sites()).unwrap_err().to_string();
+            assert!(e.contains(needle) && e.contains("--pulse"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn features_accept_the_shape_and_velocity_names_and_groups() {
+        fn args(list: &[&str]) -> EstimationArgs {
+            EstimationArgs { features: list.iter().map(|s| s.to_string()).collect(), starts: 6, nq: None, nw: None }
+        }
+        let f = args(&["mean", "harmonic2_re", "peak_velocity"]).features().unwrap();
+        assert_eq!(f, vec![Feature::Mean, Feature::HarmonicRe(2), Feature::PeakVelocity]);
+        let f = args(&["thesis", "shape", "velocity"]).features().unwrap();
+        assert_eq!(f.len(), 6 + 6 + 3);
+        assert!(args(&["shape", "harmonic3_im"]).features().unwrap_err().to_string().contains("given twice"));
+        assert!(args(&["harmonic9_re"]).features().unwrap_err().to_string().contains("unknown feature"));
+    }
 }

@@ -1,5 +1,6 @@
 //! `sphygmo selftest`: the self-test of Section 4.5.4. Cases are simulated with the library's own model and
-//! physics, their features read at one site and inverted through the library's surrogates; the errors
+//! physics, their features read at one site or several (`--site` repeated: every feature of `--features` at each
+//! site; shape and velocity features too, issue #16) and inverted through the library's surrogates; the errors
 //! |estimated − true| / range are printed per case and per parameter, beside the thesis's Tables 4.12–4.14, with the
 //! surrogates' own feature errors at the true parameters (Table 4.10).
 
@@ -9,7 +10,7 @@ use crate::network_cmd::NetworkArg;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use sphygmo::estimate::inversion::Surrogates;
+use sphygmo::estimate::inversion::{Feature, Observable, Surrogates};
 use sphygmo::estimate::selftest::{
     mean_errors, random_cases, run_case, surrogate_errors, thesis_cases, thesis_result, CaseResult, SelfTestSetup,
     THESIS_SURROGATE_ERRORS_PERCENT,
@@ -36,9 +37,10 @@ pub struct SelftestArgs {
     /// Seed of the random cases.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// The site whose pressure is read.
-    #[arg(long, default_value = "radial")]
-    pub site: String,
+    /// A site whose pressure (and, for velocity features, velocity) is read; repeat it for several sites at once
+    /// (e.g. `--site radial --site carotid`): every feature of `--features` is matched at every site.
+    #[arg(long = "site", default_value = "radial", value_name = "SITE")]
+    pub site: Vec<String>,
     /// Set one of the other (non-estimated) parameters of the simulated cases, NAME=VALUE in clinical units
     /// (repeatable; `simulate --list-params` lists the 27 of Table 4.1): the truth then differs from the library's
     /// model in that parameter, as in the thesis's Tables 4.15–4.17.
@@ -68,6 +70,18 @@ fn opt(v: Option<f64>, width: usize, decimals: usize) -> String {
         Some(v) => format!("{v:>width$.decimals$}"),
         None => format!("{:>width$}", "-"),
     }
+}
+
+/// Every feature at every site, sites in the order given; a site given twice is an error.
+pub fn observables_at(sites: &[String], features: &[Feature]) -> Result<Vec<Observable>> {
+    let mut out = Vec::new();
+    for (i, site) in sites.iter().enumerate() {
+        if sites[..i].contains(site) {
+            bail!("--site `{site}` is given twice");
+        }
+        out.extend(features.iter().map(|&f| Observable::new(site, f)));
+    }
+    Ok(out)
 }
 
 pub fn run(args: SelftestArgs) -> Result<ExitCode> {
@@ -102,14 +116,14 @@ pub fn run(args: SelftestArgs) -> Result<ExitCode> {
         }
     };
     let build_started = Instant::now();
-    let surrogates = Surrogates::build(&library, &args.site, &features, args.common.shepard())?;
+    let observables = observables_at(&args.site, &features)?;
+    let surrogates = Surrogates::build_observables(&library, &observables, args.common.shepard())?;
     let build_s = build_started.elapsed().as_secs_f64();
     let setup = SelfTestSetup {
         network: &net,
         base: &base,
         physics: library.header.physics,
         features: library.header.features.options(),
-        site: args.site.clone(),
         surrogates: &surrogates,
         fixed,
         inversion: args.common.inversion()?,
@@ -137,7 +151,8 @@ pub fn run(args: SelftestArgs) -> Result<ExitCode> {
     let results: Vec<CaseResult> = results.into_iter().map(|(_, r)| r).collect();
     let means = mean_errors(&results);
     let surrogate = surrogate_errors(&results);
-    let thesis = thesis_result(&args.site, &fixed);
+    let site = args.site.join("+");
+    let thesis = thesis_result(&site, &fixed);
     let fixed_names: Vec<&str> = Axis::ALL.iter().filter(|a| fixed[a.index()]).map(|&a| axis_flag(a).0).collect();
 
     if args.json {
@@ -158,16 +173,18 @@ pub fn run(args: SelftestArgs) -> Result<ExitCode> {
             })
             .collect();
         let out = serde_json::json!({
-            "site": args.site,
+            "site": site,
+            "sites": args.site,
             "fixed": fixed_names,
             "features": features.iter().map(|f| f.name()).collect::<Vec<_>>(),
+            "observables": observables.iter().map(|o| o.to_string()).collect::<Vec<_>>(),
             "parameters": Axis::ALL.iter().map(|a| a.column_name()).collect::<Vec<_>>(),
             "library_runs": surrogates.runs(),
             "physics": library.header.physics,
             "cases": cases_json,
             "mean_errors": means,
             "thesis": thesis.map(|t| serde_json::json!({"table": t.table, "mean_errors": t.errors})),
-            "surrogate_mean_relative_errors": features.iter().zip(&surrogate).map(|(f, e)| (f.name().to_string(), serde_json::json!(e))).collect::<serde_json::Map<_, _>>(),
+            "surrogate_mean_relative_errors": observables.iter().zip(&surrogate).map(|(o, e)| (o.to_string(), serde_json::json!(e))).collect::<serde_json::Map<_, _>>(),
             "wall_s": wall,
         });
         println!("{}", serde_json::to_string_pretty(&out)?);
@@ -180,7 +197,7 @@ pub fn run(args: SelftestArgs) -> Result<ExitCode> {
         "self-test: {} cases at the {} site, {} fixed; features {}; surrogates from {} library runs ({} nodal \
          fits stabilized; {:.2} s), {:?} friction, {:?} wall",
         results.len(),
-        args.site,
+        site,
         if fixed_names.is_empty() { "nothing".to_string() } else { fixed_names.join(", ") },
         features.iter().map(|f| f.name()).collect::<Vec<_>>().join(", "),
         surrogates.runs(),
@@ -243,12 +260,15 @@ pub fn run(args: SelftestArgs) -> Result<ExitCode> {
         s,
         "surrogate accuracy at the true parameters, mean |surrogate − simulated| / simulated (Table 4.10):"
     );
-    for (f, e) in features.iter().zip(&surrogate) {
-        let thesis = THESIS_SURROGATE_ERRORS_PERCENT.iter().find(|(n, _)| *n == f.name()).map(|(_, v)| *v);
+    for (o, e) in observables.iter().zip(&surrogate) {
+        let thesis = THESIS_SURROGATE_ERRORS_PERCENT
+            .iter()
+            .find(|(n, _)| *n == o.feature.name() && args.site.len() == 1)
+            .map(|(_, v)| *v);
         let _ = writeln!(
             s,
-            "  {:<22} {:>7}%   thesis {}",
-            f.name(),
+            "  {:<30} {:>7}%   thesis {}",
+            o.to_string(),
             e.map_or("-".into(), |e| format!("{:.2}", 100.0 * e)),
             thesis.map_or("-".into(), |v| format!("{v:.1}%"))
         );

@@ -51,6 +51,7 @@ fn run(h: &LibraryHeader, p: LibraryPoint) -> LibraryRun {
         let site = |name: &str, shift: f64, notch: Option<f64>| SiteBeat {
             site: name.into(),
             pressure_mmhg: (0..7 + p.index % 4).map(|j| 80.0 + shift + j as f64 * 1.25).collect(),
+            velocity_cm_s: None,
             features: Ok(Features {
                 mean: 90.0 + k,
                 systolic: 120.0 + shift,

@@ -8,6 +8,8 @@
 //!   FFT over whole beats (Section 3.2.3, Figure 3.25);
 //! - [`separation`]: forward and backward pressure and flow waves by Li's time-domain method, equations
 //!   (3.2.7)–(3.2.12), with Z0 from the early-systolic upstroke (Figures 3.21–3.22);
+//! - [`shape`]: a beat's harmonics 2–4 relative to the first, and the features of a velocity beat (peak, mean,
+//!   time to peak);
 //! - [`pwv`]: foot-to-foot pulse wave velocity between two sites;
 //! - [`hemodynamics`]: cardiac output, stroke volume, ejection fraction and site pressures of a recorded beat;
 //! - [`record`]: plausibility of a measured record before it is analysed: a time column in seconds (not ms), a
@@ -28,6 +30,7 @@ pub mod markers;
 pub mod pwv;
 pub mod record;
 pub mod separation;
+pub mod shape;
 mod signal;
 #[cfg(test)]
 mod synthetic;

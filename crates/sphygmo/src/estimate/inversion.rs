@@ -39,13 +39,15 @@
 //! inversion, and the estimated parameters moved back: HR as 1/time, E_lv,max as pressure/volume, EDV as volume,
 //! CVP as pressure, SVR as pressure·time/volume, Ω unchanged. The self-test works in model units.
 
-use super::library::{Library, LibraryError};
+use super::library::{Library, LibraryError, LibraryRun, RunOutcome};
 use super::shepard::{Shepard, ShepardError, ShepardOptions};
 use super::space::{Axis, EstimationPoint, ParameterSpace};
+use crate::analysis::beats::BeatOptions;
 use crate::analysis::features::Features;
+use crate::analysis::shape::{beat_shape, periodic_velocity_features, BeatShape, VelocityFeatures};
 use std::fmt;
 
-/// A pulse feature of Figure 4.1.
+/// A pulse feature of Figure 4.1, a shape feature of the whole beat, or a velocity feature (issue #16).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Feature {
     Mean,
@@ -59,11 +61,57 @@ pub enum Feature {
     /// Issue #14's markers: the systolic inflection's time and the augmentation index (second-derivative method).
     InflectionTime,
     AugmentationIndex,
+    /// The beat's harmonic k (2–4) relative to the first, c_k = (|H_k|/|H_1|) e^{i(φ_k − kφ_1)}
+    /// ([`crate::analysis::shape`]): `HarmonicRe(k)` is 1 + Re c_k and `HarmonicIm(k)` is 1 + Im c_k. The parts
+    /// of c_k are continuous where its phase wraps, but can be 0 or change sign; the offset 1 keeps the relative
+    /// misfit (5.1) finite (|c_k| < 1 for a pressure pulse, whose harmonics fall off) and weighs an error of 0.01 in
+    /// c_k as 1 %. Dimensionless.
+    HarmonicRe(u8),
+    HarmonicIm(u8),
+    /// |H_k|/|H_1|, k in 2–4: positive, dimensionless.
+    HarmonicAmplitude(u8),
+    /// Velocity features of the site's velocity beat (cm/s; [`crate::analysis::shape::VelocityFeatures`]): the
+    /// peak systolic velocity, the mean over the beat (velocity–time integral / period), and the time from the
+    /// onset of the velocity upstroke to its peak (s).
+    PeakVelocity,
+    MeanVelocity,
+    TimeToPeakVelocity,
 }
 
 /// The thesis's six features for the radial pulse (Section 4.5.4).
 pub const THESIS_FEATURES: [Feature; 6] =
     [Feature::Mean, Feature::Systolic, Feature::PulsePressure, Feature::MaxDpdt, Feature::TimeToPeak, Feature::Period];
+
+/// The beat's shape as harmonics 2–4 relative to the first, real and imaginary parts (six numbers).
+pub const SHAPE_FEATURES: [Feature; 6] = [
+    Feature::HarmonicRe(2),
+    Feature::HarmonicIm(2),
+    Feature::HarmonicRe(3),
+    Feature::HarmonicIm(3),
+    Feature::HarmonicRe(4),
+    Feature::HarmonicIm(4),
+];
+
+/// The velocity features, in the order the CLI uses by default.
+pub const VELOCITY_FEATURES: [Feature; 3] = [Feature::PeakVelocity, Feature::MeanVelocity, Feature::TimeToPeakVelocity];
+
+/// The kind of signal a feature is read from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SignalKind {
+    /// Pressure (mmHg).
+    Pressure,
+    /// Blood velocity (cm/s), e.g. by Doppler.
+    Velocity,
+}
+
+impl fmt::Display for SignalKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            SignalKind::Pressure => "pressure",
+            SignalKind::Velocity => "velocity",
+        })
+    }
+}
 
 /// How a feature scales under (4.3.1)–(4.3.5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -71,11 +119,20 @@ enum Dimension {
     Pressure,
     PressurePerTime,
     Time,
+    Velocity,
     Dimensionless,
 }
 
+/// What is known of one site's beat: its pressure features, its shape, its velocity features (each where read).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Observed {
+    pub pressure: Option<Features>,
+    pub shape: Option<BeatShape>,
+    pub velocity: Option<VelocityFeatures>,
+}
+
 impl Feature {
-    pub const ALL: [Feature; 10] = [
+    pub const ALL: [Feature; 22] = [
         Feature::Mean,
         Feature::Systolic,
         Feature::Diastolic,
@@ -86,10 +143,26 @@ impl Feature {
         Feature::TimeToNotch,
         Feature::InflectionTime,
         Feature::AugmentationIndex,
+        Feature::HarmonicRe(2),
+        Feature::HarmonicIm(2),
+        Feature::HarmonicRe(3),
+        Feature::HarmonicIm(3),
+        Feature::HarmonicRe(4),
+        Feature::HarmonicIm(4),
+        Feature::HarmonicAmplitude(2),
+        Feature::HarmonicAmplitude(3),
+        Feature::HarmonicAmplitude(4),
+        Feature::PeakVelocity,
+        Feature::MeanVelocity,
+        Feature::TimeToPeakVelocity,
     ];
 
     /// Its name with its unit, as the CLI spells it.
     pub fn name(self) -> &'static str {
+        const RE: [&str; 3] = ["harmonic2_re", "harmonic3_re", "harmonic4_re"];
+        const IM: [&str; 3] = ["harmonic2_im", "harmonic3_im", "harmonic4_im"];
+        const AMPLITUDE: [&str; 3] = ["harmonic2_amplitude", "harmonic3_amplitude", "harmonic4_amplitude"];
+        let k = |k: u8| (k.clamp(2, 4) - 2) as usize;
         match self {
             Feature::Mean => "mean_mmhg",
             Feature::Systolic => "systolic_mmhg",
@@ -101,6 +174,12 @@ impl Feature {
             Feature::TimeToNotch => "time_to_notch_s",
             Feature::InflectionTime => "inflection_time_s",
             Feature::AugmentationIndex => "augmentation_index",
+            Feature::HarmonicRe(n) => RE[k(n)],
+            Feature::HarmonicIm(n) => IM[k(n)],
+            Feature::HarmonicAmplitude(n) => AMPLITUDE[k(n)],
+            Feature::PeakVelocity => "peak_velocity_cm_s",
+            Feature::MeanVelocity => "mean_velocity_cm_s",
+            Feature::TimeToPeakVelocity => "time_to_peak_velocity_s",
         }
     }
 
@@ -110,13 +189,19 @@ impl Feature {
         Feature::ALL.iter().copied().find(|f| {
             let n = f.name();
             n == t
-                || n.strip_suffix("_mmhg").or(n.strip_suffix("_mmhg_s")).or(n.strip_suffix("_s")) == Some(t)
+                || n.strip_suffix("_mmhg")
+                    .or(n.strip_suffix("_mmhg_s"))
+                    .or(n.strip_suffix("_cm_s"))
+                    .or(n.strip_suffix("_s"))
+                    == Some(t)
                 || (t == "notch" && *f == Feature::TimeToNotch)
                 || (t == "pp" && *f == Feature::PulsePressure)
                 || (t == "aix" && *f == Feature::AugmentationIndex)
         })
     }
 
+    /// Its value among a pulse's Figure 4.1 features (None for the shape and velocity features, which these do
+    /// not hold: see [`Feature::observed`]).
     pub fn value(self, f: &Features) -> Option<f64> {
         match self {
             Feature::Mean => Some(f.mean),
@@ -129,17 +214,127 @@ impl Feature {
             Feature::TimeToNotch => f.time_to_notch_s,
             Feature::InflectionTime => f.inflection_time_s,
             Feature::AugmentationIndex => f.augmentation_index,
+            _ => None,
         }
+    }
+
+    /// Its value in what is known of a site's beat.
+    pub fn observed(self, o: &Observed) -> Option<f64> {
+        let part = |k: u8, im: bool| {
+            let (re, i) = o.shape?.relative_harmonics[(k.clamp(2, 4) - 2) as usize];
+            Some(1.0 + if im { i } else { re })
+        };
+        match self {
+            Feature::HarmonicRe(k) => part(k, false),
+            Feature::HarmonicIm(k) => part(k, true),
+            Feature::HarmonicAmplitude(k) => o.shape.map(|s| s.amplitude(k.clamp(2, 4) as usize)),
+            Feature::PeakVelocity => o.velocity.map(|v| v.peak),
+            Feature::MeanVelocity => o.velocity.map(|v| v.mean),
+            Feature::TimeToPeakVelocity => o.velocity.map(|v| v.time_to_peak_s),
+            _ => self.value(o.pressure.as_ref()?),
+        }
+    }
+
+    /// The signal it is read from.
+    pub fn signal(self) -> SignalKind {
+        match self {
+            Feature::PeakVelocity | Feature::MeanVelocity | Feature::TimeToPeakVelocity => SignalKind::Velocity,
+            _ => SignalKind::Pressure,
+        }
+    }
+
+    /// Whether it is read from the whole beat's shape.
+    pub fn is_shape(self) -> bool {
+        matches!(self, Feature::HarmonicRe(_) | Feature::HarmonicIm(_) | Feature::HarmonicAmplitude(_))
     }
 
     fn dimension(self) -> Dimension {
         match self {
             Feature::Mean | Feature::Systolic | Feature::Diastolic | Feature::PulsePressure => Dimension::Pressure,
             Feature::MaxDpdt => Dimension::PressurePerTime,
-            Feature::TimeToPeak | Feature::Period | Feature::TimeToNotch | Feature::InflectionTime => Dimension::Time,
-            Feature::AugmentationIndex => Dimension::Dimensionless,
+            Feature::TimeToPeak
+            | Feature::Period
+            | Feature::TimeToNotch
+            | Feature::InflectionTime
+            | Feature::TimeToPeakVelocity => Dimension::Time,
+            Feature::PeakVelocity | Feature::MeanVelocity => Dimension::Velocity,
+            Feature::AugmentationIndex
+            | Feature::HarmonicRe(_)
+            | Feature::HarmonicIm(_)
+            | Feature::HarmonicAmplitude(_) => Dimension::Dimensionless,
         }
     }
+}
+
+/// A feature at a site: one observable of the misfit (5.1).
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Observable {
+    pub site: String,
+    pub feature: Feature,
+}
+
+impl Observable {
+    pub fn new(site: &str, feature: Feature) -> Observable {
+        Observable { site: site.to_string(), feature }
+    }
+}
+
+impl fmt::Display for Observable {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} {}", self.site, self.feature)
+    }
+}
+
+/// What is known of `site`'s beat in a converged library run, as far as `needed` asks (the shape and the
+/// velocity features are computed from the stored beats here, so a library gains them without a rebuild; the
+/// velocity needs a library that stored velocity beats). None if the run did not converge or has no readable
+/// pressure features at the site; `Err(())` if a velocity feature is asked and the run kept no velocity beat.
+fn run_observed(
+    run: &LibraryRun,
+    site: &str,
+    needed: &[Feature],
+    beat_options: &BeatOptions,
+) -> Option<Result<Observed, ()>> {
+    let RunOutcome::Ran { converged: true, sites, sample_interval_s, .. } = &run.outcome else {
+        return None;
+    };
+    let beat = sites.iter().find(|s| s.site == site)?;
+    let pressure = *beat.features.as_ref().ok()?;
+    let shape = if needed.iter().any(|f| f.is_shape()) { beat_shape(&beat.pressure_mmhg).ok() } else { None };
+    let velocity = if needed.iter().any(|f| f.signal() == SignalKind::Velocity) {
+        match &beat.velocity_cm_s {
+            None => return Some(Err(())),
+            Some(v) => periodic_velocity_features(v, *sample_interval_s, beat_options).ok(),
+        }
+    } else {
+        None
+    };
+    Some(Ok(Observed { pressure: Some(pressure), shape, velocity }))
+}
+
+/// The values of `observables` in a library run, in their order (None where a feature is missing, e.g. no
+/// notch); None if the run is not usable at every observable's site. Errors: a velocity feature asked of a run
+/// without velocity beats.
+pub fn run_values(
+    observables: &[Observable],
+    run: &LibraryRun,
+    beat_options: &BeatOptions,
+) -> Option<Result<Vec<Option<f64>>, EstimationError>> {
+    let mut by_site: Vec<(&str, Observed)> = Vec::new();
+    for o in observables {
+        if by_site.iter().any(|(s, _)| *s == o.site) {
+            continue;
+        }
+        let needed: Vec<Feature> = observables.iter().filter(|p| p.site == o.site).map(|p| p.feature).collect();
+        match run_observed(run, &o.site, &needed, beat_options)? {
+            Ok(observed) => by_site.push((&o.site, observed)),
+            Err(()) => return Some(Err(EstimationError::NoVelocityBeats { site: o.site.clone() })),
+        }
+    }
+    Some(Ok(observables
+        .iter()
+        .map(|o| by_site.iter().find(|(s, _)| *s == o.site).and_then(|(_, observed)| o.feature.observed(observed)))
+        .collect()))
 }
 
 impl fmt::Display for Feature {
@@ -176,6 +371,17 @@ pub enum EstimationError {
     FixedOutOfRange { axis: Axis, value: f64, min: f64, max: f64 },
     #[error("{what} = {value} is invalid: {why}")]
     InvalidScaling { what: &'static str, value: f64, why: &'static str },
+    #[error(
+        "the library has no velocity beats at the {site} site: it was built before velocity was recorded; rebuild \
+         it (`sphygmo library build --out NEW_DIR` with the same options) to match velocity features"
+    )]
+    NoVelocityBeats { site: String },
+    #[error("{feature} is a {wanted} feature, but the signal at the {site} site is {given}")]
+    WrongSignal { feature: Feature, site: String, wanted: SignalKind, given: SignalKind },
+    #[error("the {kind} at the {site} site is given twice")]
+    DuplicateSignal { site: String, kind: SignalKind },
+    #[error("no pressure pulse is given: an estimate needs at least one")]
+    NoPressureSignal,
     #[error("no start point has a finite misfit: the measured features lie outside what the library spans")]
     NoStart,
 }
@@ -305,10 +511,12 @@ pub fn assess(
     out
 }
 
-/// One Shepard surrogate per feature, over the library's dimensionless unit cube.
+/// One Shepard surrogate per observable (a feature at a site), over the library's dimensionless unit cube.
 #[derive(Debug, Clone)]
 pub struct Surrogates {
     space: ParameterSpace,
+    observables: Vec<Observable>,
+    /// The observables' features, in their order.
     features: Vec<Feature>,
     shepards: Vec<Shepard>,
     /// The library's points (dimensionless) with their features in `features` order (None where missing).
@@ -323,27 +531,52 @@ impl Surrogates {
         features: &[Feature],
         options: ShepardOptions,
     ) -> Result<Surrogates, EstimationError> {
-        if features.is_empty() {
+        let observables: Vec<Observable> = features.iter().map(|&f| Observable::new(site, f)).collect();
+        Surrogates::build_observables(library, &observables, options)
+    }
+
+    /// Build the surrogates of `observables` (features at one or several sites) from the library's converged runs
+    /// that can be read at every observable's site. Shape and velocity features are computed from the stored
+    /// beats ([`run_values`]).
+    pub fn build_observables(
+        library: &Library,
+        observables: &[Observable],
+        options: ShepardOptions,
+    ) -> Result<Surrogates, EstimationError> {
+        if observables.is_empty() {
             return Err(EstimationError::NoFeatures);
         }
         let space = library.header.space();
-        let runs = library.site_features(site)?;
-        let library: Vec<([f64; 6], Vec<Option<f64>>)> =
-            runs.iter().map(|(p, f)| (space.dimensionless(p), features.iter().map(|k| k.value(f)).collect())).collect();
+        for o in observables {
+            library.site_features(&o.site)?;
+        }
+        let beat_options = library.header.features.options().beats;
+        let mut rows: Vec<([f64; 6], Vec<Option<f64>>)> = Vec::new();
+        for run in &library.runs {
+            if let Some(values) = run_values(observables, run, &beat_options) {
+                rows.push((space.dimensionless(&run.point), values?));
+            }
+        }
+        let features: Vec<Feature> = observables.iter().map(|o| o.feature).collect();
         let mut shepards = Vec::with_capacity(features.len());
         for (i, &feature) in features.iter().enumerate() {
             let (nodes, values): (Vec<Vec<f64>>, Vec<f64>) =
-                library.iter().filter_map(|(x, v)| v[i].map(|v| (x.to_vec(), v))).unzip();
+                rows.iter().filter_map(|(x, v)| v[i].map(|v| (x.to_vec(), v))).unzip();
             shepards.push(
                 Shepard::build(&nodes, &values, options)
                     .map_err(|source| EstimationError::Surrogate { feature, source })?,
             );
         }
-        Ok(Surrogates { space, features: features.to_vec(), shepards, library })
+        Ok(Surrogates { space, observables: observables.to_vec(), features, shepards, library: rows })
     }
 
+    /// The observables' features, in their order (their sites: [`Surrogates::observables`]).
     pub fn features(&self) -> &[Feature] {
         &self.features
+    }
+
+    pub fn observables(&self) -> &[Observable] {
+        &self.observables
     }
 
     pub fn space(&self) -> &ParameterSpace {
@@ -392,6 +625,26 @@ impl Surrogates {
             .collect()
     }
 
+    /// Per block of observables (the features at one site, sites in their first-seen order), the RMS of its
+    /// surrogates' [`Surrogates::leave_one_out_errors`]: how well each signal's block is interpolated.
+    pub fn leave_one_out_errors_by_site(&self) -> Vec<(String, f64)> {
+        let errors = self.leave_one_out_errors();
+        let mut sites: Vec<&str> = Vec::new();
+        for o in &self.observables {
+            if !sites.contains(&o.site.as_str()) {
+                sites.push(&o.site);
+            }
+        }
+        sites
+            .into_iter()
+            .map(|site| {
+                let e: Vec<f64> =
+                    self.observables.iter().zip(&errors).filter(|(o, _)| o.site == site).map(|(_, e)| *e).collect();
+                (site.to_string(), (e.iter().map(|e| e * e).sum::<f64>() / e.len() as f64).sqrt())
+            })
+            .collect()
+    }
+
     /// Nodal fits that stayed rank-deficient and were damped, summed over the surrogates.
     pub fn stabilized_nodes(&self) -> usize {
         self.shepards.iter().map(Shepard::stabilized_nodes).sum()
@@ -426,10 +679,15 @@ impl Surrogates {
 
 /// The measured values of `features` from a pulse's features.
 pub fn feature_values(features: &[Feature], measured: &Features) -> Result<Vec<f64>, EstimationError> {
+    observed_values(features, &Observed { pressure: Some(*measured), ..Observed::default() })
+}
+
+/// The measured values of `features` from what is known of a beat (pressure features, shape, velocity).
+pub fn observed_values(features: &[Feature], observed: &Observed) -> Result<Vec<f64>, EstimationError> {
     features
         .iter()
         .map(|&feature| {
-            let value = feature.value(measured).ok_or(EstimationError::MissingFeature { feature })?;
+            let value = feature.observed(observed).ok_or(EstimationError::MissingFeature { feature })?;
             if !(value.is_finite() && value != 0.0) {
                 return Err(EstimationError::BadFeature { feature, value });
             }
@@ -697,6 +955,7 @@ impl Scaling {
             Dimension::Pressure => value * p,
             Dimension::PressurePerTime => value * p / t,
             Dimension::Time => value * t,
+            Dimension::Velocity => value * (to.length_cm / self.length_cm) / t,
             Dimension::Dimensionless => value,
         }
     }
@@ -880,5 +1139,81 @@ mod tests {
         let w = library_completeness(&partial).expect("incomplete");
         let text = w.to_string();
         assert!(text.contains("of its 250 points, 25 have no run (points 3, 13, 23, 33, 43), 1 failed"), "{text}");
+    }
+
+    #[test]
+    fn two_sites_inverted_together_recover_the_truth_neither_determines_alone() {
+        // A second site, "carotid", whose features are the test model's at a reflected SVR: quadratic in the
+        // point too, so its surrogates are exact as well.
+        let mut library = synthetic_library();
+        for run in &mut library.runs {
+            let x = library.header.space().dimensionless(&run.point);
+            let RunOutcome::Ran { sites, .. } = &mut run.outcome else { unreachable!("every test run ran") };
+            let y = [x[0], x[1], x[2], x[3], x[4], 1.0 - x[5]];
+            sites.push(super::super::library::SiteBeat {
+                site: "carotid".into(),
+                pressure_mmhg: vec![],
+                velocity_cm_s: None,
+                features: Ok(synthetic(&y)),
+            });
+        }
+        let radial = [Feature::Mean, Feature::Systolic, Feature::Period];
+        let carotid = [Feature::PulsePressure, Feature::MaxDpdt, Feature::TimeToPeak];
+        let observables: Vec<Observable> = radial
+            .iter()
+            .map(|&f| Observable::new("radial", f))
+            .chain(carotid.iter().map(|&f| Observable::new("carotid", f)))
+            .collect();
+        let s = Surrogates::build_observables(&library, &observables, ShepardOptions::default()).unwrap();
+        let truth = [0.42, 0.61, 0.37, 0.55, 0.28, 0.47];
+        let reflected = [0.42, 0.61, 0.37, 0.55, 0.28, 0.53];
+        let mut measured = feature_values(&radial, &synthetic(&truth)).unwrap();
+        measured.extend(feature_values(&carotid, &synthetic(&reflected)).unwrap());
+        let e = invert(&s, &measured, &[None; 6], &InversionOptions::default()).unwrap();
+        let got = s.space().dimensionless(&e.point);
+        for k in 0..6 {
+            assert!((got[k] - truth[k]).abs() < 1e-3, "axis {k}: {got:?} vs {truth:?} (misfit {})", e.misfit);
+        }
+        assert!(e.misfit < 1e-12, "{}", e.misfit);
+        assert_eq!(assess(&s, &measured, &[None; 6], &e), vec![]);
+        // The misfit is the sum of the two blocks': the carotid block alone at the truth leaves the radial one.
+        let blocks = s.leave_one_out_errors_by_site();
+        assert_eq!(blocks.iter().map(|(site, _)| site.as_str()).collect::<Vec<_>>(), ["radial", "carotid"]);
+        assert!(blocks.iter().all(|(_, e)| *e < 1e-6), "{blocks:?}");
+        // Each block alone is three features for six parameters: underdetermined.
+        let alone = Surrogates::build(&library, "radial", &radial, ShepardOptions::default()).unwrap();
+        let e = invert(&alone, &measured[..3], &[None; 6], &InversionOptions::default()).unwrap();
+        assert!(assess(&alone, &measured[..3], &[None; 6], &e)
+            .contains(&EstimationWarning::Underdetermined { features: 3, free: 6 }));
+        // A velocity feature of a library without velocity beats: the error says to rebuild.
+        let v = [Observable::new("radial", Feature::PeakVelocity)];
+        assert_eq!(
+            Surrogates::build_observables(&library, &v, ShepardOptions::default()).unwrap_err(),
+            EstimationError::NoVelocityBeats { site: "radial".into() }
+        );
+    }
+
+    #[test]
+    fn the_new_features_parse_by_name_and_are_read_from_their_signal() {
+        assert_eq!(Feature::parse("harmonic2_re"), Some(Feature::HarmonicRe(2)));
+        assert_eq!(Feature::parse("harmonic4_im"), Some(Feature::HarmonicIm(4)));
+        assert_eq!(Feature::parse("harmonic3_amplitude"), Some(Feature::HarmonicAmplitude(3)));
+        assert_eq!(Feature::parse("peak_velocity"), Some(Feature::PeakVelocity));
+        assert_eq!(Feature::parse("mean_velocity_cm_s"), Some(Feature::MeanVelocity));
+        assert_eq!(Feature::parse("time_to_peak_velocity"), Some(Feature::TimeToPeakVelocity));
+        assert_eq!(Feature::parse("time_to_peak"), Some(Feature::TimeToPeak));
+        for f in Feature::ALL {
+            assert_eq!(Feature::parse(f.name()), Some(f), "{f}");
+        }
+        assert_eq!(Feature::PeakVelocity.signal(), SignalKind::Velocity);
+        assert_eq!(Feature::HarmonicRe(3).signal(), SignalKind::Pressure);
+        let shape = BeatShape { relative_harmonics: [(0.5, -0.25), (0.1, 0.2), (0.0, 0.0)] };
+        let o = Observed { shape: Some(shape), ..Observed::default() };
+        assert_eq!(Feature::HarmonicRe(2).observed(&o), Some(1.5));
+        assert_eq!(Feature::HarmonicIm(2).observed(&o), Some(0.75));
+        assert_eq!(Feature::Mean.observed(&o), None);
+        // Velocities scale as c0: twice the wave speed, twice the velocity.
+        let patient = Scaling::new(2.0 * 462.0, 165.0, 1.05).unwrap();
+        assert!((Scaling::model(1.05).feature_to(Feature::PeakVelocity, 50.0, &patient) - 100.0).abs() < 1e-9);
     }
 }

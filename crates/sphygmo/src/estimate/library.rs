@@ -8,7 +8,8 @@
 //! femoral, tibial in the standard case). The last (steady) beat's pressure is kept in mmHg at every site, sampled
 //! every `sample_interval_s`, with its features (Figure 4.1, [`periodic_features`] with the default
 //! [`FeatureOptions`]: the same code and options the estimation applies to a measured pulse, so that the reading's
-//! biases cancel). Velocity is not kept: the thesis does not use it for estimation (Section 4.5.1). A run that
+//! biases cancel), and the site's velocity beat (cm/s, cross-sectional mean; issue #16's velocity features: the
+//! thesis did not use velocity for estimation, Section 4.5.1). A run that
 //! diverges is a [`RunOutcome::Failed`] with its reason, not an error; one that does not reach the steady state
 //! within the beat limit is kept with `converged: false` and left out of the surrogates.
 //!
@@ -31,6 +32,9 @@
 //! an existing library can be shown and estimated from (the CLI warns that only the network's name is checked), but
 //! it cannot be resumed ([`LibraryHeader::compatible`] refuses it): a resume is exactly where an edited network of
 //! the same name would mix two networks' runs, and there is no way to tell.
+//! The velocity beat ([`SiteBeat::velocity_cm_s`]) is an optional field of the run files, not a new version: a
+//! library built before it loads as before, without velocity, and only the velocity features refuse it
+//! (`EstimationError::NoVelocityBeats`: rebuild it).
 //!
 //! **Run files that are not whole runs** (cut short, empty, garbage, or the run of another point or library) are
 //! not an error: [`Library::from_run_files`] sets them aside as [`RejectedRun`]s, so that a build runs them again
@@ -548,6 +552,10 @@ pub struct SiteBeat {
     pub site: String,
     /// Pressure (mmHg) from the start of the beat (the start of systole), every `sample_interval_s`.
     pub pressure_mmhg: Vec<f64>,
+    /// Blood velocity (cm/s, cross-sectional mean) over the same beat and samples (issue #16: a Doppler
+    /// measurement's counterpart); absent in libraries built before it was recorded (rebuild to gain it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_cm_s: Option<Vec<f64>>,
     /// Its features, or why they could not be read.
     pub features: Result<Features, String>,
 }
@@ -706,6 +714,7 @@ pub fn run_point(
                         .map(|t| SiteBeat {
                             site: t.name.clone(),
                             pressure_mmhg: t.pressure_mmhg.iter().map(|x| (x * 1e4).round() / 1e4).collect(),
+                            velocity_cm_s: Some(t.velocity_cm_s.iter().map(|x| (x * 1e4).round() / 1e4).collect()),
                             features: periodic_features(&t.pressure_mmhg, dt, features).map_err(|e| e.to_string()),
                         })
                         .collect();
@@ -1096,6 +1105,13 @@ mod tests {
         assert!(run.converged(), "{:?}", run.failed());
         let f = run.features("radial").expect("radial features");
         assert!((f.period_s - 0.8).abs() < 0.01, "{f:?}");
+        // The velocity beat is kept beside the pressure beat, sample for sample, and forward on average.
+        let RunOutcome::Ran { sites, .. } = &run.outcome else { unreachable!("converged") };
+        let radial = sites.iter().find(|s| s.site == "radial").unwrap();
+        let v = radial.velocity_cm_s.as_ref().expect("a velocity beat");
+        assert_eq!(v.len(), radial.pressure_mmhg.len());
+        let mean_v = v.iter().sum::<f64>() / v.len() as f64;
+        assert!(mean_v > 1.0 && mean_v < 100.0, "mean radial velocity {mean_v} cm/s");
         assert!(f.mean > 50.0 && f.mean < 110.0 && f.pulse_pressure > 20.0, "{f:?}");
         // JSON keeps the run (serde_json's parser may differ from the printed value in the last bit).
         let back: LibraryRun = serde_json::from_str(&serde_json::to_string(&run).unwrap()).unwrap();

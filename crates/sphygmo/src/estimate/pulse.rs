@@ -2,14 +2,15 @@
 //! averaged over its beats, optionally moved to the model's scale by (4.3.1)–(4.3.5), one Shepard surrogate per
 //! feature from the library's runs at the pulse's site, the inversion of (5.1), and every reason not to trust the
 //! result ([`PulseWarning`]). `sphygmo estimate` and the Python package both call [`estimate_from_pulse`]; they only
-//! read the record and print.
+//! read the record and print. [`estimate_from_signals`] is the same from several signals at once (issue #16):
+//! pressure at several sites, a velocity, the beat's shape.
 //!
 //! Units: the pulse in mmHg sampled every `dt` s; fixed values and the estimate in the space's units
 //! ([`crate::estimate::Axis::unit`]; E_lv,max in dyn/cm⁵).
 
 use super::inversion::{
-    assess, feature_values, invert, library_completeness, Estimate, EstimationError, EstimationWarning, Feature,
-    InversionOptions, Scaling, Surrogates,
+    assess, invert, library_completeness, observed_values, Estimate, EstimationError, EstimationWarning, Feature,
+    InversionOptions, Observable, Observed, Scaling, SignalKind, Surrogates,
 };
 use super::library::Library;
 use super::shepard::ShepardOptions;
@@ -17,6 +18,7 @@ use super::EstimationPoint;
 use crate::analysis::beats::detect_beats;
 use crate::analysis::features::{features_of_beats, FeatureSet};
 use crate::analysis::record::{assess_beats, small_pulse_pressure, BeatWarning};
+use crate::analysis::shape::{shape_of_beats, velocity_features};
 
 /// What to estimate, and how.
 #[derive(Debug, Clone)]
@@ -99,11 +101,44 @@ fn fit_warning(w: EstimationWarning, scaled: bool) -> PulseWarning {
     PulseWarning { kind: w.kind(), subject, message: format!("{w}{suffix}") }
 }
 
-/// Estimate the six parameters from `pressure` (mmHg, every `dt` s; the caller has checked the units).
+/// Estimate the six parameters from `pressure` (mmHg, every `dt` s; the caller has checked the units), measured at
+/// `request.site`, matching `request.features`: [`estimate_from_signals`] with that one signal.
 pub fn estimate_from_pulse(
     library: &Library,
     pressure: &[f64],
     dt: f64,
+    request: &PulseRequest,
+) -> Result<PulseEstimate, EstimationError> {
+    let signal = MeasuredSignal {
+        site: request.site.clone(),
+        kind: SignalKind::Pressure,
+        samples: pressure,
+        dt,
+        features: request.features.clone(),
+    };
+    estimate_from_signals(library, std::slice::from_ref(&signal), request)
+}
+
+/// A measured signal (issue #16): a pressure pulse (mmHg) or a blood velocity (cm/s, e.g. Doppler) at a library
+/// site, sampled every `dt` s, with the features to match from it (each of its kind: [`Feature::signal`]).
+#[derive(Debug, Clone)]
+pub struct MeasuredSignal<'a> {
+    pub site: String,
+    pub kind: SignalKind,
+    pub samples: &'a [f64],
+    pub dt: f64,
+    pub features: Vec<Feature>,
+}
+
+/// Estimate the six parameters from several signals at once (e.g. radial and carotid pressure, a radial velocity):
+/// one surrogate per (site, feature), and the misfit (5.1) summed over all of them, i.e. over the signals' blocks.
+/// `request.site` and `request.features` are not read (each signal carries its own); the rest of the request is.
+/// The first pressure signal's beats are the estimate's [`PulseEstimate::pulse`]; `measured` and the estimate's
+/// `predicted` follow the signals' order, each signal's features in its order. Errors: no pressure signal, a
+/// feature of the other kind than its signal, a site given twice for the same kind, and those of one pulse.
+pub fn estimate_from_signals(
+    library: &Library,
+    signals: &[MeasuredSignal<'_>],
     request: &PulseRequest,
 ) -> Result<PulseEstimate, EstimationError> {
     let mut warnings = Vec::new();
@@ -120,22 +155,69 @@ pub fn estimate_from_pulse(
         }
     }
     let options = library.header.features.options();
-    // The features in two steps, so the beats can be checked for regularity too.
-    let beats = detect_beats(pressure, dt, &options.beats)?;
-    let pulse = features_of_beats(pressure, dt, &beats, &options)?;
-    for b in assess_beats(pressure, dt, &beats) {
-        warnings.push(PulseWarning { kind: beat_warning(&b), subject: WarningSubject::Pulse, message: b.to_string() });
-    }
-    if let Some(message) = small_pulse_pressure(pulse.mean.pulse_pressure) {
-        warnings.push(PulseWarning { kind: "small_pulse_pressure", subject: WarningSubject::Pulse, message });
-    }
-    let mut measured = feature_values(&request.features, &pulse.mean)?;
-    if let Some((patient, model)) = &request.scaling {
-        for (f, v) in request.features.iter().zip(measured.iter_mut()) {
-            *v = patient.feature_to(*f, *v, model);
+    let mut pulse: Option<FeatureSet> = None;
+    let mut observables = Vec::new();
+    let mut measured = Vec::new();
+    for (i, signal) in signals.iter().enumerate() {
+        if signals[..i].iter().any(|s| s.site == signal.site && s.kind == signal.kind) {
+            return Err(EstimationError::DuplicateSignal { site: signal.site.clone(), kind: signal.kind });
         }
+        for &feature in &signal.features {
+            if feature.signal() != signal.kind {
+                return Err(EstimationError::WrongSignal {
+                    feature,
+                    site: signal.site.clone(),
+                    wanted: feature.signal(),
+                    given: signal.kind,
+                });
+            }
+        }
+        // With several signals, a warning about one names it.
+        let named = |m: String| if signals.len() > 1 { format!("{} {}: {m}", signal.site, signal.kind) } else { m };
+        let observed = match signal.kind {
+            SignalKind::Pressure => {
+                // The features in two steps, so the beats can be checked for regularity too.
+                let beats = detect_beats(signal.samples, signal.dt, &options.beats)?;
+                let set = features_of_beats(signal.samples, signal.dt, &beats, &options)?;
+                for b in assess_beats(signal.samples, signal.dt, &beats) {
+                    warnings.push(PulseWarning {
+                        kind: beat_warning(&b),
+                        subject: WarningSubject::Pulse,
+                        message: named(b.to_string()),
+                    });
+                }
+                if let Some(message) = small_pulse_pressure(set.mean.pulse_pressure) {
+                    warnings.push(PulseWarning {
+                        kind: "small_pulse_pressure",
+                        subject: WarningSubject::Pulse,
+                        message: named(message),
+                    });
+                }
+                let shape = if signal.features.iter().any(|f| f.is_shape()) {
+                    Some(shape_of_beats(signal.samples, signal.dt, &beats)?)
+                } else {
+                    None
+                };
+                let observed = Observed { pressure: Some(set.mean), shape, velocity: None };
+                pulse.get_or_insert(set);
+                observed
+            }
+            SignalKind::Velocity => {
+                let (v, _) = velocity_features(signal.samples, signal.dt, &options.beats)?;
+                Observed { velocity: Some(v), ..Observed::default() }
+            }
+        };
+        let mut values = observed_values(&signal.features, &observed)?;
+        if let Some((patient, model)) = &request.scaling {
+            for (f, v) in signal.features.iter().zip(values.iter_mut()) {
+                *v = patient.feature_to(*f, *v, model);
+            }
+        }
+        measured.extend(values);
+        observables.extend(signal.features.iter().map(|&f| Observable::new(&signal.site, f)));
     }
-    let surrogates = Surrogates::build(library, &request.site, &request.features, request.shepard)?;
+    let pulse = pulse.ok_or(EstimationError::NoPressureSignal)?;
+    let surrogates = Surrogates::build_observables(library, &observables, request.shepard)?;
     let estimate = invert(&surrogates, &measured, &fixed, &request.inversion)?;
     for a in assess(&surrogates, &measured, &fixed, &estimate) {
         warnings.push(fit_warning(a, request.scaling.is_some()));

@@ -1,6 +1,6 @@
 //! The self-test of the estimation scheme (Section 4.5.4): parameter sets inside the physiological space are
-//! simulated with the library's own model, their pulse features read at one site, inverted through the library's
-//! surrogates, and the estimates compared with the truth as |estimated − true| / the parameter's range (Tables
+//! simulated with the library's own model, their features read at the surrogates' sites (one site as the thesis,
+//! or several, with shape and velocity features: issue #16), inverted through the library's surrogates, and the estimates compared with the truth as |estimated − true| / the parameter's range (Tables
 //! 4.11–4.14). The surrogates' own accuracy is reported too: the features they predict at the true parameters
 //! against the simulated ones (Table 4.10).
 //!
@@ -9,7 +9,7 @@
 //! uniformly in the space and kept if the reduced lumped model finds them physiological, as the library's points
 //! were ([`random_cases`], a fixed seed).
 
-use super::inversion::{feature_values, invert, Estimate, InversionOptions, Surrogates};
+use super::inversion::{invert, run_values, Estimate, InversionOptions, Surrogates};
 use super::library::{run_point, LibraryPhysics, LibraryPoint};
 use super::space::{evaluate, Axis, EstimationPoint, Outcome, ParameterSpace, ScreeningCriteria};
 use crate::analysis::features::FeatureOptions;
@@ -122,7 +122,7 @@ pub struct SelfTestSetup<'a> {
     pub base: &'a Parameters,
     pub physics: LibraryPhysics,
     pub features: FeatureOptions,
-    pub site: String,
+    /// Its observables (features at sites) are those read of each simulated case.
     pub surrogates: &'a Surrogates,
     /// Which parameters are given their true value instead of being estimated.
     pub fixed: [bool; 6],
@@ -133,7 +133,7 @@ pub struct SelfTestSetup<'a> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct CaseResult {
     pub case: SelfTestCase,
-    /// The simulated features at the site, in the surrogates' order.
+    /// The simulated features at the sites, in the surrogates' order.
     pub simulated: Option<Vec<f64>>,
     /// The surrogates' features at the true parameters (None outside their support).
     pub surrogate: Option<Vec<f64>>,
@@ -173,8 +173,15 @@ pub fn run_case(setup: &SelfTestSetup<'_>, case: &SelfTestCase) -> CaseResult {
         if !run.converged() {
             return Err("the simulation did not reach a steady state".into());
         }
-        let f = run.features(&setup.site).ok_or_else(|| format!("no features at site `{}`", setup.site))?;
-        let measured = feature_values(s.features(), f).map_err(|e| e.to_string())?;
+        let values = run_values(s.observables(), &run, &setup.features.beats)
+            .ok_or_else(|| "no features at one of the surrogates' sites".to_string())?
+            .map_err(|e| e.to_string())?;
+        let measured = s
+            .observables()
+            .iter()
+            .zip(values)
+            .map(|(o, v)| v.ok_or_else(|| format!("the simulated beat has no {o}")))
+            .collect::<Result<Vec<f64>, String>>()?;
         result.simulated = Some(measured.clone());
         let truth = case.truth.to_array();
         let fixed: [Option<f64>; 6] = std::array::from_fn(|k| setup.fixed[k].then_some(truth[k]));

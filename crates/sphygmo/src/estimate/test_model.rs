@@ -80,6 +80,7 @@ pub fn quadratic_library(runs: usize, seed: u64) -> Library {
                 sites: vec![SiteBeat {
                     site: "radial".into(),
                     pressure_mmhg: vec![],
+                    velocity_cm_s: None,
                     features: Ok(quadratic_features(x)),
                 }],
             },
