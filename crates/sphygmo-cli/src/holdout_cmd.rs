@@ -46,6 +46,11 @@ pub fn run(
     fixed: [bool; 6],
     features: Vec<Feature>,
 ) -> Result<ExitCode> {
+    // The hold-out modes read one site's pulse, as `estimate --waveform` does.
+    let site = match args.site.as_slice() {
+        [one] => one.clone(),
+        _ => bail!("the hold-out modes (--truth full, --noise-percent, --drift-mmhg, --perturb-others) read one --site"),
+    };
     let truth = match args.truth {
         TruthArg::Reduced => Truth::Reduced,
         TruthArg::Full => Truth::Full,
@@ -65,7 +70,7 @@ pub fn run(
         features: library.header.features.options(),
         space: library.header.space(),
         criteria,
-        site: args.site.clone(),
+        site: site.clone(),
         options,
     };
     let default_cases = if truth == Truth::Reduced { "thesis" } else { "20" };
@@ -88,7 +93,7 @@ pub fn run(
         }
     };
     let request = PulseRequest {
-        site: args.site.clone(),
+        site: site.clone(),
         features: features.clone(),
         fixed: [None; 6],
         scaling: None,
@@ -97,7 +102,7 @@ pub fn run(
         posterior: args.common.posterior(crate::library_cmd::load_discrepancy(
             &args.library,
             library,
-            &args.site,
+            &site,
             &features,
         )?)?,
         hr_from_period: !args.common.free_hr,
@@ -130,7 +135,7 @@ pub fn run(
     let draws: usize = results.iter().map(|r| r.case.draws).sum::<usize>() + unmade.len() * MAX_DRAWS_PER_CASE;
     let summary = summarize(&results);
     let space = library.header.space();
-    let thesis_table = thesis_row(&args.site, &fixed, args.perturb_others > 0.0);
+    let thesis_table = thesis_row(&site, &fixed, args.perturb_others > 0.0);
     let fixed_names: Vec<&str> = Axis::ALL.iter().filter(|a| fixed[a.index()]).map(|&a| axis_flag(a).0).collect();
     let truth_name = if truth == Truth::Full { "full" } else { "reduced" };
 
@@ -203,7 +208,7 @@ pub fn run(
          noise {} % of pulse pressure, drift {} mmHg; other parameters {}; estimated as `estimate` does",
         truth_name,
         results.len(),
-        args.site,
+        site,
         draws,
         if truth == Truth::Full {
             format!(", initial venous pressure {}–{} mmHg", FULL_TRUTH_PV_RANGE_MMHG.0, FULL_TRUTH_PV_RANGE_MMHG.1)

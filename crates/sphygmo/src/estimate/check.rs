@@ -23,7 +23,7 @@
 //!
 //! No I/O: the CLI prints.
 
-use super::inversion::{feature_values, EstimationError, Feature, Surrogates};
+use super::inversion::{feature_values, EstimationError, Feature, SignalKind, Surrogates};
 use super::library::{run_point, Library, LibraryPoint, RunOutcome};
 use super::pulse::{PulseEstimate, PulseRequest, PulseWarning, WarningSubject};
 use super::EstimationPoint;
@@ -176,10 +176,21 @@ pub fn check_estimate(
     request: &PulseRequest,
     estimate: &PulseEstimate,
 ) -> Result<CheckedEstimate, CheckError> {
-    let surrogates = Surrogates::build(library, &request.site, &request.features, request.shepard)?;
+    // The first signal is the pressure pulse at `request.site` with `request.features` (estimate_from_pulse's one, or
+    // estimate_from_signals's first): its scalar features are checked; the shape's harmonics and the other signals'
+    // features are not (their re-run values are not read here).
+    let n = request.features.len().min(estimate.measured.len());
+    let (checked_features, measured): (Vec<Feature>, Vec<f64>) = request
+        .features
+        .iter()
+        .zip(&estimate.measured[..n])
+        .filter(|(f, _)| !f.is_shape() && f.signal() == SignalKind::Pressure)
+        .map(|(&f, &m)| (f, m))
+        .unzip();
+    let surrogates = Surrogates::build(library, &request.site, &checked_features, request.shepard)?;
     let (features, converged) = resimulate(network, library, &request.site, &estimate.estimate.point)?;
     let mut checked =
-        compare(&request.features, &estimate.measured, &features, &surrogates.leave_one_out_errors(), converged)?;
+        compare(&checked_features, &measured, &features, &surrogates.leave_one_out_errors(), converged)?;
     if let Some((patient, model)) = &request.scaling {
         for f in &mut checked.features {
             f.measured = model.feature_to(f.feature, f.measured, patient);

@@ -2,7 +2,8 @@
 //! averaged over its beats, optionally moved to the model's scale by (4.3.1)–(4.3.5), one Shepard surrogate per
 //! feature from the library's runs at the pulse's site, the inversion of (5.1), and every reason not to trust the
 //! result ([`PulseWarning`]). `sphygmo estimate` and the Python package both call [`estimate_from_pulse`]; they only
-//! read the record and print.
+//! read the record and print. [`estimate_from_signals`] is the same from several signals at once (issue #16):
+//! pressure at several sites, a velocity, the beat's shape.
 //!
 //! **Uncertainty** (issue #16, [`PosteriorRequest`]): after the inversion, the posterior of the free parameters is
 //! sampled over the same surrogates ([`super::mcmc::sample_posterior`], started at the Nelder–Mead estimate), with a
@@ -15,6 +16,7 @@
 //! - the model's discrepancy from the patient, measured on hold-out cases (`sphygmo library calibrate`), given by
 //!   the caller; without it the posterior is that of a patient the library's model describes exactly, and a warning
 //!   `no_discrepancy` says so.
+//!
 //! **Heart rate from the period** (issue #16, [`PulseRequest::hr_from_period`]): the heart rate is what a pulse
 //! measures best (60 / the mean beat period, to a fraction of a bpm), so by default it is not estimated but fixed
 //! there, when the library's HR range holds it (else the warning `hr_outside_space`, and it is left free); the
@@ -32,8 +34,8 @@
 //! ([`crate::estimate::Axis::unit`]; E_lv,max in dyn/cm⁵).
 
 use super::inversion::{
-    assess, feature_values, invert, library_completeness, Estimate, EstimationError, EstimationWarning, Feature,
-    InversionOptions, Scaling, Surrogates,
+    assess, feature_values, invert, library_completeness, observed_values, Estimate, EstimationError, EstimationWarning, Feature,
+    InversionOptions, Observable, Observed, Scaling, SignalKind, Surrogates,
 };
 use super::library::Library;
 use super::mcmc::{sample_posterior, Likelihood, SamplerDiagnostics, SamplerOptions};
@@ -43,6 +45,7 @@ use super::{Axis, EstimationPoint};
 use crate::analysis::beats::detect_beats;
 use crate::analysis::features::{features_of_beats, FeatureSet};
 use crate::analysis::record::{assess_beats, small_pulse_pressure, BeatWarning};
+use crate::analysis::shape::{shape_of_beats, velocity_features};
 
 /// What to estimate, and how.
 #[derive(Debug, Clone)]
@@ -59,6 +62,9 @@ pub struct PulseRequest {
     pub inversion: InversionOptions,
     /// Sample the posterior after the inversion (None: the point estimate only).
     pub posterior: Option<PosteriorRequest>,
+    /// Fix the heart rate at 60 / the measured mean beat period when `fixed` does not give it and the library's HR
+    /// range holds it (module doc); false: estimate it with the others.
+    pub hr_from_period: bool,
 }
 
 /// The least relative noise of a measured feature in the likelihood: 0.5 %.
@@ -85,9 +91,6 @@ pub struct PosteriorSampling {
     pub surrogate: Vec<f64>,
     pub discrepancy: Option<Vec<f64>>,
     pub diagnostics: SamplerDiagnostics,
-    /// Fix the heart rate at 60 / the measured mean beat period when `fixed` does not give it and the library's HR
-    /// range holds it (module doc); false: estimate it with the others.
-    pub hr_from_period: bool,
 }
 
 /// The fewest samples over the measured time to peak before the warning `low_sampling_rate` (module doc).
@@ -164,22 +167,122 @@ fn fit_warning(w: EstimationWarning, scaled: bool) -> PulseWarning {
     PulseWarning { kind: w.kind(), subject, message: format!("{w}{suffix}") }
 }
 
-/// Estimate the six parameters from `pressure` (mmHg, every `dt` s; the caller has checked the units).
+/// Estimate the six parameters from `pressure` (mmHg, every `dt` s; the caller has checked the units), measured at
+/// `request.site`, matching `request.features`: [`estimate_from_signals`] with that one signal.
 pub fn estimate_from_pulse(
     library: &Library,
     pressure: &[f64],
     dt: f64,
     request: &PulseRequest,
 ) -> Result<PulseEstimate, EstimationError> {
+    let signal = MeasuredSignal {
+        site: request.site.clone(),
+        kind: SignalKind::Pressure,
+        samples: pressure,
+        dt,
+        features: request.features.clone(),
+    };
+    estimate_from_signals(library, std::slice::from_ref(&signal), request)
+}
+
+/// A measured signal (issue #16): a pressure pulse (mmHg) or a blood velocity (cm/s, e.g. Doppler) at a library
+/// site, sampled every `dt` s, with the features to match from it (each of its kind: [`Feature::signal`]).
+#[derive(Debug, Clone)]
+pub struct MeasuredSignal<'a> {
+    pub site: String,
+    pub kind: SignalKind,
+    pub samples: &'a [f64],
+    pub dt: f64,
+    pub features: Vec<Feature>,
+}
+
+/// Estimate the six parameters from several signals at once (e.g. radial and carotid pressure, a radial velocity):
+/// one surrogate per (site, feature), and the misfit (5.1) summed over all of them, i.e. over the signals' blocks.
+/// `request.site` and `request.features` are not read (each signal carries its own); the rest of the request is.
+/// The first pressure signal's beats are the estimate's [`PulseEstimate::pulse`]; `measured` and the estimate's
+/// `predicted` follow the signals' order, each signal's features in its order. Errors: no pressure signal, a
+/// feature of the other kind than its signal, a site given twice for the same kind, and those of one pulse.
+pub fn estimate_from_signals(
+    library: &Library,
+    signals: &[MeasuredSignal<'_>],
+    request: &PulseRequest,
+) -> Result<PulseEstimate, EstimationError> {
     let mut warnings = Vec::new();
     if let Some(w) = library_completeness(library) {
         warnings.push(fit_warning(w, false));
     }
-    let mut fixed = request.fixed;
     let options = library.header.features.options();
-    // The features in two steps, so the beats can be checked for regularity too.
-    let beats = detect_beats(pressure, dt, &options.beats)?;
-    let pulse = features_of_beats(pressure, dt, &beats, &options)?;
+    // Each signal's features and their noise; the first pressure pulse's beats are the estimate's pulse.
+    let mut pulse: Option<FeatureSet> = None;
+    let mut observables = Vec::new();
+    let mut measured = Vec::new();
+    let mut noise = Vec::new();
+    for (i, signal) in signals.iter().enumerate() {
+        if signals[..i].iter().any(|s| s.site == signal.site && s.kind == signal.kind) {
+            return Err(EstimationError::DuplicateSignal { site: signal.site.clone(), kind: signal.kind });
+        }
+        for &feature in &signal.features {
+            if feature.signal() != signal.kind {
+                return Err(EstimationError::WrongSignal {
+                    feature,
+                    site: signal.site.clone(),
+                    wanted: feature.signal(),
+                    given: signal.kind,
+                });
+            }
+        }
+        // With several signals, a warning about one names it.
+        let named = |m: String| if signals.len() > 1 { format!("{} {}: {m}", signal.site, signal.kind) } else { m };
+        let (observed, signal_noise) = match signal.kind {
+            SignalKind::Pressure => {
+                // The features in two steps, so the beats can be checked for regularity too.
+                let beats = detect_beats(signal.samples, signal.dt, &options.beats)?;
+                let set = features_of_beats(signal.samples, signal.dt, &beats, &options)?;
+                if let Some(mut w) = low_sampling_rate(signal.dt, set.mean.time_to_peak_s) {
+                    w.message = named(w.message);
+                    warnings.push(w);
+                }
+                for b in assess_beats(signal.samples, signal.dt, &beats) {
+                    warnings.push(PulseWarning {
+                        kind: beat_warning(&b),
+                        subject: WarningSubject::Pulse,
+                        message: named(b.to_string()),
+                    });
+                }
+                if let Some(message) = small_pulse_pressure(set.mean.pulse_pressure) {
+                    warnings.push(PulseWarning {
+                        kind: "small_pulse_pressure",
+                        subject: WarningSubject::Pulse,
+                        message: named(message),
+                    });
+                }
+                let shape = if signal.features.iter().any(|f| f.is_shape()) {
+                    Some(shape_of_beats(signal.samples, signal.dt, &beats)?)
+                } else {
+                    None
+                };
+                let observed = Observed { pressure: Some(set.mean), shape, velocity: None };
+                let signal_noise = relative_noise(&signal.features, &set)?;
+                pulse.get_or_insert(set);
+                (observed, signal_noise)
+            }
+            SignalKind::Velocity => {
+                let (v, _) = velocity_features(signal.samples, signal.dt, &options.beats)?;
+                (Observed { velocity: Some(v), ..Observed::default() }, vec![NOISE_FLOOR; signal.features.len()])
+            }
+        };
+        let mut values = observed_values(&signal.features, &observed)?;
+        if let Some((patient, model)) = &request.scaling {
+            for (f, v) in signal.features.iter().zip(values.iter_mut()) {
+                *v = patient.feature_to(*f, *v, model);
+            }
+        }
+        measured.extend(values);
+        noise.extend(signal_noise);
+        observables.extend(signal.features.iter().map(|&f| Observable::new(&signal.site, f)));
+    }
+    let pulse = pulse.ok_or(EstimationError::NoPressureSignal)?;
+    let mut fixed = request.fixed;
     let hr_measured = 60.0 / pulse.mean.period_s;
     let hr_from_period = request.hr_from_period && fixed[Axis::HeartRate.index()].is_none();
     if hr_from_period {
@@ -195,22 +298,7 @@ pub fn estimate_from_pulse(
     }
     let hr_from_period =
         if hr_from_period { heart_rate_in_space(library, &mut fixed, hr_measured, &mut warnings) } else { None };
-    if let Some(w) = low_sampling_rate(dt, pulse.mean.time_to_peak_s) {
-        warnings.push(w);
-    }
-    for b in assess_beats(pressure, dt, &beats) {
-        warnings.push(PulseWarning { kind: beat_warning(&b), subject: WarningSubject::Pulse, message: b.to_string() });
-    }
-    if let Some(message) = small_pulse_pressure(pulse.mean.pulse_pressure) {
-        warnings.push(PulseWarning { kind: "small_pulse_pressure", subject: WarningSubject::Pulse, message });
-    }
-    let mut measured = feature_values(&request.features, &pulse.mean)?;
-    if let Some((patient, model)) = &request.scaling {
-        for (f, v) in request.features.iter().zip(measured.iter_mut()) {
-            *v = patient.feature_to(*f, *v, model);
-        }
-    }
-    let surrogates = Surrogates::build(library, &request.site, &request.features, request.shepard)?;
+    let surrogates = Surrogates::build_observables(library, &observables, request.shepard)?;
     let estimate = invert(&surrogates, &measured, &fixed, &request.inversion)?;
     for a in assess(&surrogates, &measured, &fixed, &estimate) {
         warnings.push(fit_warning(a, request.scaling.is_some()));
@@ -221,13 +309,12 @@ pub fn estimate_from_pulse(
     };
     let (mut posterior, mut sampling) = (None, None);
     if let Some(p) = &request.posterior {
-        let noise = relative_noise(&request.features, &pulse)?;
+        let noise = noise.clone();
         let surrogate = surrogates.leave_one_out_errors();
         let discrepancy = p.discrepancy.clone();
         if let Some(d) = &discrepancy {
-            if d.len() != request.features.len() {
-                return Err(super::mcmc::SamplerError::SigmaCount { got: d.len(), expected: request.features.len() }
-                    .into());
+            if d.len() != measured.len() {
+                return Err(super::mcmc::SamplerError::SigmaCount { got: d.len(), expected: measured.len() }.into());
             }
         } else {
             warnings.push(PulseWarning {
@@ -286,26 +373,6 @@ pub fn estimate_from_pulse(
     })
 }
 
-/// The measurement's relative noise per feature: the standard error of the mean over the beats, relative to the
-/// mean, at least [`NOISE_FLOOR`] (module doc). Dimensionless, so the same at either scale.
-pub fn relative_noise(features: &[Feature], pulse: &FeatureSet) -> Result<Vec<f64>, EstimationError> {
-    let mean = feature_values(features, &pulse.mean)?;
-    let n = pulse.beats.len();
-    let mut noise = vec![NOISE_FLOOR; features.len()];
-    if n >= 2 {
-        let mut sum_sq = vec![0.0; features.len()];
-        for beat in &pulse.beats {
-            let values = feature_values(features, &beat.features)?;
-            for ((s, v), m) in sum_sq.iter_mut().zip(values).zip(&mean) {
-                *s += (v - m) * (v - m);
-            }
-        }
-        for ((sigma, s), m) in noise.iter_mut().zip(sum_sq).zip(&mean) {
-            let standard_error = (s / (n - 1) as f64).sqrt() / (n as f64).sqrt();
-            *sigma = sigma.max(standard_error / m.abs());
-        }
-    }
-    Ok(noise)
 /// Keep the heart rate read from the period (`fixed`'s, at the model's scale) if the library's HR range holds it;
 /// else free it, with the warning `hr_outside_space`. The measured rate (bpm, the patient's scale) when kept.
 fn heart_rate_in_space(
@@ -336,6 +403,29 @@ fn heart_rate_in_space(
         ),
     });
     None
+}
+
+/// The measurement's relative noise per feature of one pressure pulse: the standard error of the mean over the
+/// beats, relative to the mean, at least [`NOISE_FLOOR`] (module doc); a feature not read beat by beat (the shape's
+/// harmonics, a velocity) at the floor. Dimensionless, so the same at either scale.
+pub fn relative_noise(features: &[Feature], pulse: &FeatureSet) -> Result<Vec<f64>, EstimationError> {
+    let n = pulse.beats.len();
+    features
+        .iter()
+        .map(|&f| {
+            if n < 2 || f.is_shape() || f.signal() != SignalKind::Pressure {
+                return Ok(NOISE_FLOOR);
+            }
+            let mean = feature_values(&[f], &pulse.mean)?[0];
+            let mut sum_sq = 0.0;
+            for beat in &pulse.beats {
+                let v = feature_values(&[f], &beat.features)?[0];
+                sum_sq += (v - mean) * (v - mean);
+            }
+            let standard_error = (sum_sq / (n - 1) as f64).sqrt() / (n as f64).sqrt();
+            Ok(NOISE_FLOOR.max(standard_error / mean.abs()))
+        })
+        .collect()
 }
 
 /// The warning `low_sampling_rate` when a step of `dt` s leaves fewer than [`MIN_UPSTROKE_SAMPLES`] samples over
