@@ -106,4 +106,5 @@ def estimate_from(
     height_cm: Optional[float] = None,
     free_hr: bool = False,
     check: bool = True,
+    intervals: bool = True,
 ) -> str: ...

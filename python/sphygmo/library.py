@@ -293,6 +293,7 @@ def estimate(
     network: Any = None,
     free_hr: bool = False,
     check: bool = True,
+    intervals: bool = True,
 ) -> Dict[str, Any]:
     """The six parameters of a measured pressure pulse (mmHg, sampled every ``dt`` s or at ``time``), as
     ``sphygmo estimate --json``: HR (bpm), Elv,max (mmHg/ml), EDV (ml), Ω (% of the cycle), CVP (mmHg),
@@ -307,7 +308,12 @@ def estimate(
     re-runs the library's model at the estimate (one run) and compares its features with the measured ones
     (``check``: ``{features: [{name, measured, resimulated, relative}], rms, surrogate_rms}``). Returns
     ``parameters`` (each ``{value, unit, fixed}``), ``features`` (measured and surrogate), ``misfit``,
-    ``library_runs``, ``hr_from_period``, ``check`` and ``warnings`` (``{kind, message}``).
+    ``library_runs``, ``hr_from_period``, ``check`` and ``warnings`` (``{kind, message}``). ``intervals`` samples
+    the posterior over the surrogates (issue #16), with the library's calibrated model discrepancy
+    (``sphygmo library calibrate``) where there is one: each free parameter then also has ``median``, ``lo90``,
+    ``hi90`` (its 90 % credible interval, same unit) and ``verdict`` (``determined``, ``weakly_determined``,
+    ``not_determined``), and ``posterior`` holds the correlation matrix, the trade-offs and the sampler's
+    diagnostics.
     """
     from . import Network
     from .analysis import _dt, _signal
@@ -329,5 +335,6 @@ def estimate(
         height_cm=None if height_cm is None else float(height_cm),
         free_hr=bool(free_hr),
         check=bool(check),
+        intervals=bool(intervals),
     )
     return json.loads(out)

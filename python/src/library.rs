@@ -16,7 +16,7 @@ use sphygmo::analysis::record::{check_pressure_mmhg, coarse_sampling};
 use sphygmo::estimate::inversion::{EstimationError, Feature, InversionOptions, Scaling, THESIS_FEATURES};
 use sphygmo::estimate::library::{plan, Library, LibraryHeader, LibraryPhysics, LibraryPoint, LibraryRun, Shard};
 use sphygmo::estimate::check::{check_estimate, CheckedEstimate};
-use sphygmo::estimate::pulse::{estimate_from_pulse, PulseRequest, PulseWarning, WarningSubject};
+use sphygmo::estimate::pulse::{estimate_from_pulse, PosteriorRequest, PulseRequest, PulseWarning, WarningSubject};
 use sphygmo::estimate::shepard::ShepardOptions;
 use sphygmo::estimate::{Axis, ParameterSpace, ScreeningCriteria, SpacePreset};
 use sphygmo::network::Network;
@@ -195,6 +195,29 @@ pub struct EstimateRequest {
     pub free_hr: bool,
     /// Re-run the model at the estimate and compare (`sphygmo::estimate::check`; the CLI's default, `--no-check`).
     pub check: bool,
+    /// Sample the posterior (90 % intervals, verdicts; the CLI's default, `--no-intervals`), with the library's
+    /// calibrated discrepancy ([`sphygmo_store::discrepancy_for`]) given here.
+    pub intervals: bool,
+    pub discrepancy: Option<Vec<f64>>,
+}
+
+/// The features a request names (the thesis's six by default), each known and given once.
+fn feature_list(names: &Option<Vec<String>>) -> Result<Vec<Feature>, Fail> {
+    let Some(names) = names else {
+        return Ok(THESIS_FEATURES.to_vec());
+    };
+    let mut out = Vec::new();
+    for f in names {
+        let feature = Feature::parse(f).ok_or_else(|| {
+            let known: Vec<&str> = Feature::ALL.iter().map(|f| f.name()).collect();
+            fail(Kind::Config, format!("features: unknown feature `{f}`; known: {}", known.join(", ")))
+        })?;
+        if out.contains(&feature) {
+            return Err(fail(Kind::Config, format!("features: `{f}` is given twice")));
+        }
+        out.push(feature);
+    }
+    Ok(out)
 }
 
 /// As `sphygmo estimate --json` on a pulse given as samples (mmHg every `dt` s): the library's
@@ -207,23 +230,7 @@ pub fn estimate(
     r: &EstimateRequest,
 ) -> Result<String, Fail> {
     library.header.check_network(net).map_err(map_err!(Kind::Library, "pass the library's own network"))?;
-    let features: Vec<Feature> = match &r.features {
-        None => THESIS_FEATURES.to_vec(),
-        Some(names) => {
-            let mut out = Vec::new();
-            for f in names {
-                let feature = Feature::parse(f).ok_or_else(|| {
-                    let known: Vec<&str> = Feature::ALL.iter().map(|f| f.name()).collect();
-                    fail(Kind::Config, format!("features: unknown feature `{f}`; known: {}", known.join(", ")))
-                })?;
-                if out.contains(&feature) {
-                    return Err(fail(Kind::Config, format!("features: `{f}` is given twice")));
-                }
-                out.push(feature);
-            }
-            out
-        }
-    };
+    let features = feature_list(&r.features)?;
     if r.starts == 0 || r.starts > 100 {
         return Err(fail(Kind::Config, format!("starts must lie in 1..=100, got {}", r.starts)));
     }
@@ -260,7 +267,7 @@ pub fn estimate(
         scaling,
         shepard: ShepardOptions { nq: None, nw: None },
         inversion: InversionOptions { starts: r.starts, ..InversionOptions::default() },
-        posterior: None,
+        posterior: r.intervals.then(|| PosteriorRequest { discrepancy: r.discrepancy.clone(), ..Default::default() }),
         hr_from_period: !r.free_hr,
     };
     let result = estimate_from_pulse(library, pressure, dt, &request).map_err(|e| match e {
@@ -289,11 +296,7 @@ pub fn estimate(
         None
     };
     let (estimate, measured) = (&result.estimate, &result.measured);
-    let params: serde_json::Map<String, serde_json::Value> = result
-        .clinical_parameters()
-        .into_iter()
-        .map(|(name, value, unit, fixed)| (name.to_string(), json!({"value": value, "unit": unit, "fixed": fixed})))
-        .collect();
+    let params = result.parameters_json();
     let feats: Vec<serde_json::Value> = features
         .iter()
         .zip(measured)
@@ -311,6 +314,7 @@ pub fn estimate(
         "library_runs": result.library_runs,
         "hr_from_period": result.hr_from_period,
         "check": check.as_ref().map(check_json),
+        "posterior": result.posterior_json(&features.iter().map(|f| format!("{} {f}", r.site)).collect::<Vec<_>>()),
         "warnings": warnings,
     })
     .to_string())
@@ -488,7 +492,7 @@ fn library_table_status(dir: PathBuf) -> PyResult<String> {
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (dir, network, pressure, dt, *, site="radial".to_string(), fixed=Vec::new(), features=None,
-                    starts=6, wave_speed_cm_s=None, height_cm=None, free_hr=false, check=true))]
+                    starts=6, wave_speed_cm_s=None, height_cm=None, free_hr=false, check=true, intervals=true))]
 fn estimate_from(
     py: Python<'_>,
     dir: PathBuf,
@@ -503,15 +507,33 @@ fn estimate_from(
     height_cm: Option<f64>,
     free_hr: bool,
     check: bool,
+    intervals: bool,
 ) -> PyResult<String> {
     let p = pressure.as_array().to_vec();
     if let Some((i, v)) = p.iter().enumerate().find(|(_, v)| !v.is_finite()) {
         return Err(fail(Kind::Analysis, format!("estimate: pressure sample {i} is not a finite number ({v})")).into());
     }
-    let r = EstimateRequest { site, fixed, features, starts, wave_speed_cm_s, height_cm, free_hr, check };
+    let mut r = EstimateRequest {
+        site,
+        fixed,
+        features,
+        starts,
+        wave_speed_cm_s,
+        height_cm,
+        free_hr,
+        check,
+        intervals,
+        discrepancy: None,
+    };
     let net = network.inner.clone();
     let out = py.detach(move || {
         let (library, _) = sphygmo_store::open(&dir).map_err(store_fail)?;
+        if r.intervals {
+            let features = feature_list(&r.features)?;
+            let (sigma, _) =
+                sphygmo_store::discrepancy_for(&dir, &library, &[(&r.site, &features)]).map_err(store_fail)?;
+            r.discrepancy = sigma;
+        }
         estimate(&library, &net, &p, dt, &r)
     })?;
     Ok(out)

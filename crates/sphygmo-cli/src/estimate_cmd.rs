@@ -34,7 +34,7 @@ use sphygmo::estimate::inversion::{
 use sphygmo::estimate::mcmc::SamplerOptions;
 use sphygmo::estimate::posterior::Posterior;
 use sphygmo::estimate::pulse::{
-    estimate_from_signals, MeasuredSignal, PosteriorRequest, PulseRequest, PulseWarning, WarningSubject,
+    add_posterior, estimate_point, MeasuredSignal, PosteriorRequest, PulseRequest, PulseWarning, WarningSubject,
 };
 use sphygmo::estimate::shepard::ShepardOptions;
 use sphygmo::estimate::{Axis, EstimationPoint};
@@ -143,7 +143,7 @@ pub struct EstimationArgs {
     pub no_intervals: bool,
     /// Steps of the posterior's ensemble sampler kept after its burn-in (of a third as many), each moving every
     /// walker (4 per free parameter) once.
-    #[arg(long, default_value_t = 1500, value_name = "N")]
+    #[arg(long, default_value_t = 2000, value_name = "N")]
     pub sampler_steps: usize,
     /// Seed of the posterior's sampler.
     #[arg(long, default_value_t = 1, value_name = "S")]
@@ -271,49 +271,6 @@ fn write_posterior(s: &mut String, post: &Posterior) {
             t.correlation
         );
     }
-}
-
-/// The posterior in `estimate --json`: the correlation matrix (free parameters in order), the trade-offs, the
-/// likelihood's relative standard deviations per feature by source, and the sampler's diagnostics.
-fn posterior_json(
-    post: &Posterior,
-    sampling: Option<&sphygmo::estimate::pulse::PosteriorSampling>,
-    features: &[Feature],
-) -> serde_json::Value {
-    let names: Vec<&str> = post.parameters.iter().map(|q| q.axis.short_name()).collect();
-    let mut out = serde_json::json!({
-        "samples": post.samples,
-        "free": names,
-        "correlation": post.correlation,
-        "trade_offs": post.trade_offs.iter().map(|t| serde_json::json!({
-            "a": t.a.short_name(), "b": t.b.short_name(), "correlation": t.correlation
-        })).collect::<Vec<_>>(),
-    });
-    if let Some(sm) = sampling {
-        let d = &sm.diagnostics;
-        out["likelihood_relative_sigma"] = features
-            .iter()
-            .enumerate()
-            .map(|(i, f)| {
-                serde_json::json!({
-                    "feature": f.name(),
-                    "noise": sm.noise[i],
-                    "surrogate": sm.surrogate[i],
-                    "discrepancy": sm.discrepancy.as_ref().map(|v| v[i]),
-                })
-            })
-            .collect::<Vec<_>>()
-            .into();
-        out["sampler"] = serde_json::json!({
-            "walkers": d.walkers, "steps": d.steps, "burn_in": d.burn_in,
-            "acceptance_fraction": d.acceptance_fraction,
-            "autocorrelation_steps": d.autocorrelation_steps,
-            "effective_samples": d.effective_samples,
-            "split_r_hat": d.split_r_hat,
-            "mixed": d.mixed(),
-        });
-    }
-    out
 }
 
 /// One line per parameter: name, value in clinical units ([`Axis::to_clinical`]), unit.
@@ -458,14 +415,8 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
     let observables: Vec<Observable> =
         signals.iter().flat_map(|s| s.features.iter().map(|&f| Observable::new(&s.site, f))).collect();
     // The calibrated discrepancy of every signal's features, or none (`no_discrepancy`) if one lacks it.
-    let mut discrepancy = Some(Vec::new());
-    for signal in &signals {
-        let part = crate::library_cmd::load_discrepancy(&args.library, &library, &signal.site, &signal.features)?;
-        discrepancy = discrepancy.zip(part).map(|(mut all, part)| {
-            all.extend(part);
-            all
-        });
-    }
+    let blocks: Vec<(&str, &[Feature])> = signals.iter().map(|s| (s.site.as_str(), s.features.as_slice())).collect();
+    let discrepancy = crate::library_cmd::load_discrepancy(&args.library, &library, &blocks)?;
     let request = PulseRequest {
         site: read[0].spec.site.clone(),
         features: pressure_features.clone(),
@@ -476,7 +427,7 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
         posterior: args.common.posterior(discrepancy)?,
         hr_from_period: !args.common.free_hr,
     };
-    let result = estimate_from_signals(&library, &signals, &request).map_err(|e| match e {
+    let mut point = estimate_point(&library, &signals, &request).map_err(|e| match e {
         EstimationError::Pulse(_) if read.len() == 1 => anyhow::Error::new(e).context(format!(
             "{}: cannot read the pulse features of '{}'",
             read[0].waveforms.path().display(),
@@ -489,6 +440,15 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
         }
         other => other.into(),
     })?;
+    // The check (one run of the library's model at the point estimate) and the posterior (the sampler over the
+    // surrogates) are independent: on two threads, the estimate costs the longer of them, not their sum.
+    let at_point = point.estimate.clone();
+    let (checked, sampled) = rayon::join(
+        || (!args.no_check).then(|| check_estimate(&net, &library, &request, &at_point)),
+        || add_posterior(&mut point, &request),
+    );
+    sampled?;
+    let result = point.estimate;
     let (w, column) = (&read[0].waveforms, read[0].column.clone());
     let several = read.len() > 1;
     // The library's warnings, the record's sampling, then the pulse's and the fit's, each named by what it concerns.
@@ -516,27 +476,25 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
         }
     }
     warnings.extend(others.into_iter().map(said));
-    let check = if args.no_check {
-        None
-    } else {
-        // A re-run that fails (the estimate's point diverges, say) is a reason not to trust the estimate, not a
-        // reason to withhold it: a warning, as the other reasons are.
-        match check_estimate(&net, &library, &request, &result) {
-            Ok(checked) => {
-                if let Some(pw) = checked.warning() {
-                    warnings.push(said(&pw));
-                }
-                Some(checked)
+    // A re-run that fails (the estimate's point diverges, say) is a reason not to trust the estimate, not a reason
+    // to withhold it: a warning, as the other reasons are.
+    let check = match checked {
+        None => None,
+        Some(Ok(checked)) => {
+            if let Some(pw) = checked.warning() {
+                warnings.push(said(&pw));
             }
-            Err(e) => {
-                warnings.push(Warning {
-                    kind: "check_failed",
-                    message: format!("the library's model re-run at the estimate failed, so it is unchecked: {e}"),
-                });
-                None
-            }
+            Some(checked)
+        }
+        Some(Err(e)) => {
+            warnings.push(Warning {
+                kind: "check_failed",
+                message: format!("the library's model re-run at the estimate failed, so it is unchecked: {e}"),
+            });
+            None
         }
     };
+
     for w in &warnings {
         eprintln!("warning: {}", w.message);
     }
@@ -546,22 +504,7 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
     let scaling = &request.scaling;
 
     if args.json {
-        let params: serde_json::Map<String, serde_json::Value> = result
-            .clinical_parameters()
-            .into_iter()
-            .zip(Axis::ALL)
-            .map(|((name, value, unit, fixed), axis)| {
-                let mut p = serde_json::json!({"value": value, "unit": unit, "fixed": fixed});
-                if let Some(q) = result.posterior.as_ref().and_then(|post| post.parameter(axis)) {
-                    p["median"] = axis.to_clinical(q.median).into();
-                    p["lo90"] = axis.to_clinical(q.lo90).into();
-                    p["hi90"] = axis.to_clinical(q.hi90).into();
-                    p["interval_fraction_of_range"] = q.width_fraction.into();
-                    p["verdict"] = serde_json::to_value(q.verdict)?;
-                }
-                Ok((name.to_string(), p))
-            })
-            .collect::<Result<_>>()?;
+        let params = result.parameters_json();
         let feats: Vec<serde_json::Value> = observables
             .iter()
             .zip(measured)
@@ -588,7 +531,7 @@ pub fn run(args: EstimateArgs) -> Result<ExitCode> {
             "misfit": estimate.misfit,
             "model_scale": scaling.is_some(),
             "library_runs": result.library_runs,
-            "posterior": result.posterior.as_ref().map(|post| posterior_json(post, result.sampling.as_ref(), &features)),
+            "posterior": result.posterior_json(&observables.iter().map(|o| o.to_string()).collect::<Vec<_>>()),
             "hr_from_period": result.hr_from_period,
             "check": check.as_ref().map(|c| serde_json::json!({
                 "features": c.features.iter().map(|f| serde_json::json!({

@@ -99,12 +99,9 @@ pub fn run(
         scaling: None,
         shepard: args.common.shepard(),
         inversion: args.common.inversion()?,
-        posterior: args.common.posterior(crate::library_cmd::load_discrepancy(
-            &args.library,
-            library,
-            &site,
-            &features,
-        )?)?,
+        posterior: args
+            .common
+            .posterior(crate::library_cmd::load_discrepancy(&args.library, library, &[(&site, &features)])?)?,
         hr_from_period: !args.common.free_hr,
     };
     let bar = ProgressBar::new(count as u64);
@@ -167,6 +164,7 @@ pub fn run(
                     "posterior": if posterior.is_empty() { serde_json::Value::Null } else { posterior.into() },
                     "misfit": r.misfit,
                     "errors": r.errors,
+                    "median_errors": r.median_errors,
                     "centre_errors": r.centre_errors,
                     "warnings": r.warnings,
                     "failure": r.failure,
@@ -191,6 +189,7 @@ pub fn run(
             "cases_not_made": unmade.iter().map(|(i, e)| serde_json::json!({"case": i, "reason": e})).collect::<Vec<_>>(),
             "draws": draws,
             "mean_errors": summary.mean_errors,
+            "mean_median_errors": summary.mean_median_errors,
             "centre_guess_errors": summary.centre_errors,
             "coverage90": summary.coverage90,
             "median_width90": summary.median_width90,
@@ -284,6 +283,9 @@ pub fn run(
     };
     let _ = writeln!(s, "{:<44} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}", "mean over cases", "HR", "Elv", "EDV", "Ω", "CVP", "SVR");
     row(&mut s, "|estimated − true| / range", summary.mean_errors);
+    if summary.mean_median_errors.iter().any(Option::is_some) {
+        row(&mut s, "|posterior median − true| / range", summary.mean_median_errors);
+    }
     row(&mut s, "guessing the centre of each range", summary.centre_errors);
     match thesis_table {
         Some(t) => row(&mut s, &format!("thesis Table {} ({}, {} fixed)", t.table, t.site, t.fixed), t.errors),

@@ -14,7 +14,7 @@ use crate::space_cmd::{round_sig, ScreenedSpaceArgs};
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use sphygmo::estimate::holdout::{holdout_discrepancy, Discrepancy};
+use sphygmo::estimate::holdout::holdout_discrepancy;
 use sphygmo::estimate::inversion::Feature;
 use sphygmo::estimate::inversion::Surrogates;
 use sphygmo::estimate::library::{
@@ -137,34 +137,12 @@ pub struct CalibrateArgs {
     pub common: crate::estimate_cmd::EstimationArgs,
 }
 
-/// The calibration's file in a library folder.
-pub const DISCREPANCY_FILE: &str = "discrepancy.json";
-
-/// The library's calibrated model discrepancy (`library calibrate`) for these features at this site, as relative
-/// standard deviations; None (with the reason on standard error) where there is no calibration, it is of another
-/// library or build, or it lacks the site or a feature: the estimate then says `no_discrepancy`. An unreadable file
-/// is an error: it was meant to be used.
-pub fn load_discrepancy(dir: &Path, library: &Library, site: &str, features: &[Feature]) -> Result<Option<Vec<f64>>> {
-    let path = dir.join(DISCREPANCY_FILE);
-    if !path.exists() {
-        return Ok(None);
-    }
-    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
-    let d: Discrepancy = serde_json::from_str(&text)
-        .with_context(|| format!("{}: not a discrepancy calibration (`sphygmo library calibrate` writes one)", path.display()))?;
-    if let Some(why) = d.stale_for(library) {
-        eprintln!("note: {} is not this library's ({why}): not used; run `sphygmo library calibrate` again", path.display());
-        return Ok(None);
-    }
-    let sigma = d.relative_sigma(site, features);
-    if sigma.is_none() {
-        let names: Vec<&str> = features.iter().map(|f| f.name()).collect();
-        eprintln!(
-            "note: {} has no calibration for {} at the {site} site: not used (`library calibrate --site {site} \
-             --features ...`)",
-            path.display(),
-            names.join(", ")
-        );
+/// The library's calibrated model discrepancy for these signals, as [`sphygmo_store::discrepancy_for`] reads it;
+/// why it is not used, if it is not, on standard error.
+pub fn load_discrepancy(dir: &Path, library: &Library, signals: &[(&str, &[Feature])]) -> Result<Option<Vec<f64>>> {
+    let (sigma, note) = sphygmo_store::discrepancy_for(dir, library, signals)?;
+    if let Some(note) = note {
+        eprintln!("note: {note}");
     }
     Ok(sigma)
 }
@@ -375,7 +353,7 @@ fn calibrate(args: CalibrateArgs) -> Result<ExitCode> {
     let started = Instant::now();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build()?;
     let d = pool.install(|| holdout_discrepancy(&net, &library, &surrogates, args.cases, args.perturb_others, args.seed))?;
-    let path = args.library.join(DISCREPANCY_FILE);
+    let path = args.library.join(sphygmo_store::DISCREPANCY_FILE);
     sphygmo_store::write_atomic(&path, serde_json::to_string_pretty(&d)?.as_bytes())?;
     println!(
         "{} of {} hold-out cases made (full model, other parameters ±{} %, seed {}) in {:.1} s; written {}",

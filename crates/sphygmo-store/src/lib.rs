@@ -77,6 +77,12 @@ const COMPANION_FILES: [&str; 1] = ["manifest.json"];
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum StoreError {
+    #[error("{} is not a discrepancy calibration (`sphygmo library calibrate` writes one): {source}", path.display())]
+    CorruptDiscrepancy {
+        path: PathBuf,
+        #[source]
+        source: serde_json::Error,
+    },
     #[error("cannot {action} {}", path.display())]
     Io {
         action: &'static str,
@@ -234,6 +240,47 @@ fn read_folder(dir: &Path) -> Result<Folder, StoreError> {
 
 /// Open a library folder to read it (nothing is written, no lock is taken): the library, and warnings, one per run
 /// file set aside (naming it and why) and one if the folder is a shard.
+/// The model-discrepancy calibration `sphygmo library calibrate` writes into a library folder (issue #16).
+pub const DISCREPANCY_FILE: &str = "discrepancy.json";
+
+/// The library's calibrated model discrepancy for these signals (site, features), as relative standard deviations
+/// in their order, concatenated; None where there is no calibration, it is of another library or build, or it lacks
+/// a site or a feature, with the reason as a note (an estimate then says `no_discrepancy`). A calibration that
+/// cannot be read is an error: it was meant to be used.
+pub fn discrepancy_for(
+    dir: &Path,
+    library: &Library,
+    signals: &[(&str, &[sphygmo::estimate::inversion::Feature])],
+) -> Result<(Option<Vec<f64>>, Option<String>), StoreError> {
+    let path = dir.join(DISCREPANCY_FILE);
+    if !path.exists() {
+        return Ok((None, None));
+    }
+    let text = std::fs::read_to_string(&path).map_err(|source| StoreError::Io { action: "read", path: path.clone(), source })?;
+    let d: sphygmo::estimate::holdout::Discrepancy = serde_json::from_str(&text)
+        .map_err(|source| StoreError::CorruptDiscrepancy { path: path.clone(), source })?;
+    if let Some(why) = d.stale_for(library) {
+        let note = format!("{} is not this library's ({why}): not used; run `sphygmo library calibrate` again", path.display());
+        return Ok((None, Some(note)));
+    }
+    let mut all = Vec::new();
+    for (site, features) in signals {
+        match d.relative_sigma(site, features) {
+            Some(v) => all.extend(v),
+            None => {
+                let names: Vec<&str> = features.iter().map(|f| f.name()).collect();
+                let note = format!(
+                    "{} has no calibration for {} at the {site} site: not used (`library calibrate --site {site}`)",
+                    path.display(),
+                    names.join(", ")
+                );
+                return Ok((None, Some(note)));
+            }
+        }
+    }
+    Ok((Some(all), None))
+}
+
 pub fn open(dir: &Path) -> Result<(Library, Vec<String>), StoreError> {
     let folder = read_folder(dir)?;
     let mut warnings: Vec<String> = folder

@@ -10,7 +10,7 @@
 //! (F_resimulated − F_measured)/F_measured and their RMS.
 //!
 //! **When it is named** ([`CheckedEstimate::warning`]): the RMS residual above [`RESIDUAL_FACTOR`] times the RMS
-//! over the features of the surrogates' leave-one-out errors ([`Surrogates::leave_one_out_errors`]): the model at
+//! over the features of the surrogates' leave-one-out errors ([`super::inversion::Surrogates::leave_one_out_errors`]): the model at
 //! the estimate is further from the measurement than the surrogates' own error explains. The factor 3 leaves room
 //! for the leave-one-out error's spread (it is an RMS over the library; the error at one point may be twice it)
 //! and for the measured pulse's own reading error; a model that cannot produce the measured pulse at all misses by
@@ -23,7 +23,7 @@
 //!
 //! No I/O: the CLI prints.
 
-use super::inversion::{feature_values, EstimationError, Feature, SignalKind, Surrogates};
+use super::inversion::{feature_values, EstimationError, Feature, SignalKind};
 use super::library::{run_point, Library, LibraryPoint, RunOutcome};
 use super::pulse::{PulseEstimate, PulseRequest, PulseWarning, WarningSubject};
 use super::EstimationPoint;
@@ -179,18 +179,18 @@ pub fn check_estimate(
     // The first signal is the pressure pulse at `request.site` with `request.features` (estimate_from_pulse's one, or
     // estimate_from_signals's first): its scalar features are checked; the shape's harmonics and the other signals'
     // features are not (their re-run values are not read here).
-    let n = request.features.len().min(estimate.measured.len());
-    let (checked_features, measured): (Vec<Feature>, Vec<f64>) = request
-        .features
-        .iter()
-        .zip(&estimate.measured[..n])
-        .filter(|(f, _)| !f.is_shape() && f.signal() == SignalKind::Pressure)
-        .map(|(&f, &m)| (f, m))
-        .unzip();
-    let surrogates = Surrogates::build(library, &request.site, &checked_features, request.shepard)?;
+    let n = request.features.len().min(estimate.measured.len()).min(estimate.surrogate_errors.len());
+    let mut checked_features = Vec::new();
+    let (mut measured, mut surrogate_errors) = (Vec::new(), Vec::new());
+    for (k, &f) in request.features[..n].iter().enumerate() {
+        if !f.is_shape() && f.signal() == SignalKind::Pressure {
+            checked_features.push(f);
+            measured.push(estimate.measured[k]);
+            surrogate_errors.push(estimate.surrogate_errors[k]);
+        }
+    }
     let (features, converged) = resimulate(network, library, &request.site, &estimate.estimate.point)?;
-    let mut checked =
-        compare(&checked_features, &measured, &features, &surrogates.leave_one_out_errors(), converged)?;
+    let mut checked = compare(&checked_features, &measured, &features, &surrogate_errors, converged)?;
     if let Some((patient, model)) = &request.scaling {
         for f in &mut checked.features {
             f.measured = model.feature_to(f.feature, f.measured, patient);

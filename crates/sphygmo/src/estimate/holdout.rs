@@ -379,6 +379,8 @@ pub struct HoldoutResult {
     pub posterior: [Option<(f64, f64, f64)>; 6],
     /// |estimated − true| / range; None where fixed or failed.
     pub errors: [Option<f64>; 6],
+    /// |posterior median − true| / range; None where fixed, failed or not sampled.
+    pub median_errors: [Option<f64>; 6],
     /// |centre − true| / range, for every free parameter.
     pub centre_errors: [Option<f64>; 6],
     /// Whether the 90 % interval covers the truth, and its width / range.
@@ -412,6 +414,7 @@ pub fn estimate_case(
         misfit: None,
         posterior: [None; 6],
         errors: [None; 6],
+        median_errors: [None; 6],
         centre_errors: [None; 6],
         covered: [None; 6],
         width_fraction: [None; 6],
@@ -437,6 +440,7 @@ pub fn estimate_case(
                 r.errors[k] = Some((g[k] - truth[k]).abs() / (hi - lo));
                 if let Some(p) = e.posterior.as_ref().and_then(|p| p.parameter(a)) {
                     r.posterior[k] = Some((p.median, p.lo90, p.hi90));
+                    r.median_errors[k] = Some((p.median - truth[k]).abs() / (hi - lo));
                     r.covered[k] = Some(p.covers(truth[k]));
                     r.width_fraction[k] = Some(p.width_fraction);
                 }
@@ -456,6 +460,8 @@ pub fn estimate_case(
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct HoldoutSummary {
     pub mean_errors: [Option<f64>; 6],
+    /// The mean |posterior median − true| / range, where posteriors were sampled.
+    pub mean_median_errors: [Option<f64>; 6],
     pub centre_errors: [Option<f64>; 6],
     pub coverage90: [Option<f64>; 6],
     pub median_width90: [Option<f64>; 6],
@@ -480,6 +486,7 @@ pub fn summarize(results: &[HoldoutResult]) -> HoldoutSummary {
     let over = |f: &dyn Fn(&HoldoutResult) -> Option<f64>| -> Vec<f64> { ok.iter().filter_map(|r| f(r)).collect() };
     HoldoutSummary {
         mean_errors: std::array::from_fn(|k| mean(&over(&|r| r.errors[k]))),
+        mean_median_errors: std::array::from_fn(|k| mean(&over(&|r| r.median_errors[k]))),
         centre_errors: std::array::from_fn(|k| mean(&over(&|r| r.centre_errors[k]))),
         coverage90: std::array::from_fn(|k| mean(&over(&|r| r.covered[k].map(|c| if c { 1.0 } else { 0.0 })))),
         median_width90: std::array::from_fn(|k| median(over(&|r| r.width_fraction[k]))),
@@ -731,6 +738,7 @@ mod tests {
             misfit: Some(0.0),
             posterior: [None; 6],
             errors: [Some(e), None, None, None, None, None],
+            median_errors: [Some(2.0 * e), None, None, None, None, None],
             centre_errors: [Some(0.5), None, None, None, None, None],
             covered: [covered, None, None, None, None, None],
             width_fraction: [covered.map(|_| e), None, None, None, None, None],
@@ -740,6 +748,7 @@ mod tests {
         };
         let s = summarize(&[result(0.1, Some(true)), result(0.3, Some(false)), result(0.2, Some(true))]);
         assert!((s.mean_errors[0].unwrap() - 0.2).abs() < 1e-12);
+        assert!((s.mean_median_errors[0].unwrap() - 0.4).abs() < 1e-12);
         assert_eq!(s.centre_errors[0], Some(0.5));
         assert!((s.coverage90[0].unwrap() - 2.0 / 3.0).abs() < 1e-12);
         assert_eq!(s.median_width90[0], Some(0.2));

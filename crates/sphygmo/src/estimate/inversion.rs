@@ -524,6 +524,9 @@ pub struct Surrogates {
     shepards: Vec<Shepard>,
     /// The library's points (dimensionless) with their features in `features` order (None where missing).
     library: Vec<([f64; 6], Vec<Option<f64>>)>,
+    /// [`Surrogates::leave_one_out_errors`], computed once (the inversion's assessment, the posterior's likelihood
+    /// and the check all read it; each computation costs one evaluation per library run and feature).
+    leave_one_out: std::sync::OnceLock<Vec<f64>>,
 }
 
 impl Surrogates {
@@ -570,7 +573,14 @@ impl Surrogates {
                     .map_err(|source| EstimationError::Surrogate { feature, source })?,
             );
         }
-        Ok(Surrogates { space, observables: observables.to_vec(), features, shepards, library: rows })
+        Ok(Surrogates {
+            space,
+            observables: observables.to_vec(),
+            features,
+            shepards,
+            library: rows,
+            leave_one_out: std::sync::OnceLock::new(),
+        })
     }
 
     /// The observables' features, in their order (their sites: [`Surrogates::observables`]).
@@ -606,6 +616,10 @@ impl Surrogates {
     /// Per feature, the RMS relative error of the surrogate at each library run predicted from the other runs
     /// ([`Shepard::evaluate_without`]); runs whose prediction has no support are left out (0 if none is left).
     pub fn leave_one_out_errors(&self) -> Vec<f64> {
+        self.leave_one_out.get_or_init(|| self.compute_leave_one_out_errors()).clone()
+    }
+
+    fn compute_leave_one_out_errors(&self) -> Vec<f64> {
         (0..self.features.len())
             .map(|i| {
                 let nodes = self.library.iter().filter_map(|(x, v)| v[i].map(|v| (x, v)));

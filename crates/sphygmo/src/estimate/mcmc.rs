@@ -42,10 +42,14 @@ use super::space::{Axis, EstimationPoint, ParameterSpace};
 pub const STRETCH: f64 = 2.0;
 /// The least relative standard deviation of a feature in the likelihood: 0.1 %.
 pub const RELATIVE_SIGMA_FLOOR: f64 = 1e-3;
-/// The split-R̂ above which a chain is said not to have mixed.
-pub const R_HAT_LIMIT: f64 = 1.1;
-/// The kept steps per integrated autocorrelation time below which a chain is said not to have mixed.
-pub const MIN_STEPS_PER_TAU: f64 = 20.0;
+/// The split-R̂ above which a chain is said not to have mixed. Over an ensemble's walkers, which are not
+/// independent chains (each moves along the others), R̂ stays above the 1.01–1.1 of independent chains long after
+/// the quantiles have settled: on the standard case's radial pulse (849-run library, 2000 steps, five free) it is
+/// 1.06–1.20 while the 90 % bounds move by at most 3 % of their ranges between seeds (DESIGN-NOTES).
+pub const R_HAT_LIMIT: f64 = 1.25;
+/// The kept steps per integrated autocorrelation time below which a chain is said not to have mixed (the same
+/// case: τ ≈ 80–160 steps, so 2000 steps hold 12–25 τ).
+pub const MIN_STEPS_PER_TAU: f64 = 10.0;
 /// Sokal's window: the autocorrelation sum stops at the least lag M ≥ this multiple of τ(M).
 const SOKAL_WINDOW: f64 = 5.0;
 /// A start walker of −∞ log-density is redrawn this many times, each time nearer the start point.
@@ -132,13 +136,25 @@ pub struct SamplerOptions {
     pub seed: u64,
     /// Standard deviation of the start ball per dimensionless coordinate.
     pub start_radius: f64,
+    /// Uniform draws over the cube from which every walker's start but the first is taken instead, by importance
+    /// resampling (without replacement, weights ∝ the density): a ridge or a second mode far from the start point is
+    /// then populated from the first step instead of after many autocorrelation times. 0: the ball only.
+    pub prior_draws: usize,
 }
 
 impl Default for SamplerOptions {
     /// Measured in DESIGN-NOTES: the 5 %/95 % quantiles of a 6-parameter posterior over an 850-run library move by
     /// about 1 % of the range between seeds, in well under 1.5 s (release).
     fn default() -> Self {
-        SamplerOptions { walkers: None, steps: 1500, burn_in: 500, thin: 1, seed: 1, start_radius: 0.01 }
+        SamplerOptions {
+            walkers: None,
+            steps: 2000,
+            burn_in: 700,
+            thin: 1,
+            seed: 1,
+            start_radius: 0.01,
+            prior_draws: 4000,
+        }
     }
 }
 
@@ -270,6 +286,39 @@ pub fn sample_ensemble(
             lp = start_logp;
         }
         logp[k] = lp;
+    }
+    if options.prior_draws > 0 {
+        // Importance resampling from the uniform prior for every walker but the first, which stays at the start
+        // point's ball (so the mode the minimizer found is always held).
+        let mut draws: Vec<(Vec<f64>, f64)> = Vec::with_capacity(options.prior_draws);
+        for _ in 0..options.prior_draws {
+            let x: Vec<f64> = (0..d).map(|_| rng.uniform()).collect();
+            let lp = finite(log_density(&x));
+            evaluations += 1;
+            if lp > f64::NEG_INFINITY {
+                draws.push((x, lp));
+            }
+        }
+        let top = draws.iter().fold(f64::NEG_INFINITY, |m, (_, lp)| m.max(*lp));
+        let mut weights: Vec<f64> = draws.iter().map(|(_, lp)| (lp - top).exp()).collect();
+        for k in 1..walkers {
+            let total: f64 = weights.iter().sum();
+            if !(total > 0.0) {
+                break;
+            }
+            let mut u = rng.uniform() * total;
+            let mut pick = weights.len() - 1;
+            for (i, w) in weights.iter().enumerate() {
+                if u < *w {
+                    pick = i;
+                    break;
+                }
+                u -= w;
+            }
+            positions[k * d..(k + 1) * d].copy_from_slice(&draws[pick].0);
+            logp[k] = draws[pick].1;
+            weights[pick] = 0.0;
+        }
     }
 
     let half = walkers / 2;

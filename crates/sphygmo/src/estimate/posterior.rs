@@ -42,6 +42,15 @@ impl Verdict {
         }
     }
 
+    /// Its name in JSON: `determined`, `weakly_determined`, `not_determined`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::Determined => "determined",
+            Verdict::WeaklyDetermined => "weakly_determined",
+            Verdict::NotDetermined => "not_determined",
+        }
+    }
+
     /// In plain words, as printed.
     pub fn words(self) -> &'static str {
         match self {

@@ -127,6 +127,8 @@ pub struct PulseEstimate {
     pub pulse: FeatureSet,
     /// Library runs the surrogates were built from.
     pub library_runs: usize,
+    /// The surrogates' leave-one-out RMS relative error per measured feature ([`Surrogates::leave_one_out_errors`]).
+    pub surrogate_errors: Vec<f64>,
     /// The posterior of the free parameters (issue #16), at the patient's scale; None where it was not sampled.
     pub posterior: Option<Posterior>,
     /// How the posterior was sampled; None where it was not.
@@ -147,6 +149,68 @@ impl PulseEstimate {
                 (a.short_name(), a.to_clinical(self.point.get(a)), a.clinical_unit(), self.fixed[a.index()].is_some())
             })
             .collect()
+    }
+}
+
+impl PulseEstimate {
+    /// The parameters as `sphygmo estimate --json` and Python's `estimate` give them, keyed by short name: `value`
+    /// (the point estimate), `unit` (clinical), `fixed`, and for a free parameter with a posterior its `median`,
+    /// `lo90`, `hi90` (the same unit), `interval_fraction_of_range` and `verdict`.
+    pub fn parameters_json(&self) -> serde_json::Map<String, serde_json::Value> {
+        self.clinical_parameters()
+            .into_iter()
+            .zip(Axis::ALL)
+            .map(|((name, value, unit, fixed), axis)| {
+                let mut p = serde_json::json!({"value": value, "unit": unit, "fixed": fixed});
+                if let Some(q) = self.posterior.as_ref().and_then(|post| post.parameter(axis)) {
+                    p["median"] = axis.to_clinical(q.median).into();
+                    p["lo90"] = axis.to_clinical(q.lo90).into();
+                    p["hi90"] = axis.to_clinical(q.hi90).into();
+                    p["interval_fraction_of_range"] = q.width_fraction.into();
+                    p["verdict"] = q.verdict.name().into();
+                }
+                (name.to_string(), p)
+            })
+            .collect()
+    }
+
+    /// The posterior as `estimate --json` gives it (None without one): the free parameters in order, their
+    /// correlation matrix, the trade-offs, the likelihood's relative standard deviations per measured feature
+    /// (`feature_names`, in the order of [`PulseEstimate::measured`]) by source, and the sampler's diagnostics.
+    pub fn posterior_json(&self, feature_names: &[String]) -> Option<serde_json::Value> {
+        let post = self.posterior.as_ref()?;
+        let names: Vec<&str> = post.parameters.iter().map(|q| q.axis.short_name()).collect();
+        let mut out = serde_json::json!({
+            "samples": post.samples,
+            "free": names,
+            "correlation": post.correlation,
+            "trade_offs": post.trade_offs.iter().map(|t| serde_json::json!({
+                "a": t.a.short_name(), "b": t.b.short_name(), "correlation": t.correlation
+            })).collect::<Vec<_>>(),
+        });
+        if let Some(sm) = &self.sampling {
+            let d = &sm.diagnostics;
+            out["likelihood_relative_sigma"] = (0..sm.noise.len())
+                .map(|i| {
+                    serde_json::json!({
+                        "feature": feature_names.get(i),
+                        "noise": sm.noise[i],
+                        "surrogate": sm.surrogate.get(i),
+                        "discrepancy": sm.discrepancy.as_ref().map(|v| v[i]),
+                    })
+                })
+                .collect::<Vec<_>>()
+                .into();
+            out["sampler"] = serde_json::json!({
+                "walkers": d.walkers, "steps": d.steps, "burn_in": d.burn_in,
+                "acceptance_fraction": d.acceptance_fraction,
+                "autocorrelation_steps": d.autocorrelation_steps,
+                "effective_samples": d.effective_samples,
+                "split_r_hat": d.split_r_hat,
+                "mixed": d.mixed(),
+            });
+        }
+        Some(out)
     }
 }
 
@@ -207,6 +271,17 @@ pub fn estimate_from_signals(
     signals: &[MeasuredSignal<'_>],
     request: &PulseRequest,
 ) -> Result<PulseEstimate, EstimationError> {
+    let mut point = estimate_point(library, signals, request)?;
+    add_posterior(&mut point, request)?;
+    Ok(point.estimate)
+}
+
+/// [`estimate_from_signals`] up to the point estimate: its posterior is not sampled ([`add_posterior`]).
+pub fn estimate_point(
+    library: &Library,
+    signals: &[MeasuredSignal<'_>],
+    request: &PulseRequest,
+) -> Result<PointEstimate, EstimationError> {
     let mut warnings = Vec::new();
     if let Some(w) = library_completeness(library) {
         warnings.push(fit_warning(w, false));
@@ -307,70 +382,89 @@ pub fn estimate_from_signals(
         Some((patient, model)) => model.point_to(&estimate.point, patient),
         None => estimate.point,
     };
-    let (mut posterior, mut sampling) = (None, None);
-    if let Some(p) = &request.posterior {
-        let noise = noise.clone();
-        let surrogate = surrogates.leave_one_out_errors();
-        let discrepancy = p.discrepancy.clone();
-        if let Some(d) = &discrepancy {
-            if d.len() != measured.len() {
-                return Err(super::mcmc::SamplerError::SigmaCount { got: d.len(), expected: measured.len() }.into());
-            }
-        } else {
-            warnings.push(PulseWarning {
-                kind: "no_discrepancy",
-                subject: WarningSubject::Library,
-                message: "no model discrepancy is calibrated for this library (`sphygmo library calibrate`): the \
-                          intervals assume the patient is the library's model, and are too narrow for anyone else"
-                    .to_string(),
-            });
-        }
-        let likelihood = Likelihood::composed(&noise, &surrogate, discrepancy.as_deref().unwrap_or(&[]))?;
-        let sampled = sample_posterior(&surrogates, &measured, &fixed, &estimate.point, &likelihood, &p.sampler)?;
-        if !sampled.diagnostics.mixed() {
-            warnings.push(PulseWarning {
-                kind: "posterior_not_mixed",
-                subject: WarningSubject::Fit,
-                message: format!(
-                    "the posterior sampler has not mixed (largest split-R̂ {:.2}, fewest steps per autocorrelation \
-                     time {:.0}): its intervals are not to be trusted",
-                    sampled.diagnostics.split_r_hat.iter().fold(0.0f64, |m, &r| m.max(r)),
-                    sampled
-                        .diagnostics
-                        .autocorrelation_steps
-                        .iter()
-                        .map(|&tau| sampled.diagnostics.steps as f64 / tau)
-                        .fold(f64::INFINITY, f64::min)
-                ),
-            });
-        }
-        let mut summary = sampled.posterior;
-        if let Some((patient, model)) = &request.scaling {
-            // Each parameter's scale is a positive factor of its own (HR as 1/time, E_lv,max as pressure/volume, …):
-            // quantiles move with it, the correlations and the width as a fraction of the range do not.
-            let factor = model.point_to(&EstimationPoint::from_array([1.0; 6]), patient).to_array();
-            for q in &mut summary.parameters {
-                let f = factor[q.axis.index()];
-                q.median *= f;
-                q.lo90 *= f;
-                q.hi90 *= f;
-            }
-        }
-        posterior = Some(summary);
-        sampling = Some(PosteriorSampling { noise, surrogate, discrepancy, diagnostics: sampled.diagnostics });
-    }
-    Ok(PulseEstimate {
+    let estimate = PulseEstimate {
         point,
         estimate,
         fixed,
         measured,
         pulse,
         library_runs: surrogates.runs(),
-        posterior,
-        sampling,
+        surrogate_errors: surrogates.leave_one_out_errors(),
+        posterior: None,
+        sampling: None,
         hr_from_period,
         warnings,
-    })
+    };
+    Ok(PointEstimate { estimate, surrogates, noise })
+}
+
+/// The inversion's result before its posterior: the estimate, the surrogates it was made with, and the measured
+/// features' relative noise ([`relative_noise`]). [`add_posterior`] completes it; the split lets a caller run
+/// something else at the point estimate (the check, [`super::check`]) while the posterior is sampled.
+pub struct PointEstimate {
+    pub estimate: PulseEstimate,
+    pub surrogates: Surrogates,
+    pub noise: Vec<f64>,
+}
+
+/// Sample the posterior of a point estimate as `request.posterior` asks (nothing without it) and add it, with its
+/// warnings (`no_discrepancy`, `posterior_not_mixed`), to the estimate.
+pub fn add_posterior(point: &mut PointEstimate, request: &PulseRequest) -> Result<(), EstimationError> {
+    let Some(p) = &request.posterior else {
+        return Ok(());
+    };
+    let PointEstimate { estimate: result, surrogates, noise } = point;
+    let (measured, fixed, warnings) = (&result.measured, &result.fixed, &mut result.warnings);
+    let noise = noise.clone();
+    let surrogate = surrogates.leave_one_out_errors();
+    let discrepancy = p.discrepancy.clone();
+    if let Some(d) = &discrepancy {
+        if d.len() != measured.len() {
+            return Err(super::mcmc::SamplerError::SigmaCount { got: d.len(), expected: measured.len() }.into());
+        }
+    } else {
+        warnings.push(PulseWarning {
+            kind: "no_discrepancy",
+            subject: WarningSubject::Library,
+            message: "no model discrepancy is calibrated for this library (`sphygmo library calibrate`): the \
+                      intervals assume the patient is the library's model, and are too narrow for anyone else"
+                .to_string(),
+        });
+    }
+    let likelihood = Likelihood::composed(&noise, &surrogate, discrepancy.as_deref().unwrap_or(&[]))?;
+    let sampled = sample_posterior(&surrogates, &measured, &fixed, &result.estimate.point, &likelihood, &p.sampler)?;
+    if !sampled.diagnostics.mixed() {
+        warnings.push(PulseWarning {
+            kind: "posterior_not_mixed",
+            subject: WarningSubject::Fit,
+            message: format!(
+                "the posterior sampler has not mixed (largest split-R̂ {:.2}, fewest steps per autocorrelation \
+                 time {:.0}): its intervals are not to be trusted",
+                sampled.diagnostics.split_r_hat.iter().fold(0.0f64, |m, &r| m.max(r)),
+                sampled
+                    .diagnostics
+                    .autocorrelation_steps
+                    .iter()
+                    .map(|&tau| sampled.diagnostics.steps as f64 / tau)
+                    .fold(f64::INFINITY, f64::min)
+            ),
+        });
+    }
+    let mut summary = sampled.posterior;
+    if let Some((patient, model)) = &request.scaling {
+        // Each parameter's scale is a positive factor of its own (HR as 1/time, E_lv,max as pressure/volume, …):
+        // quantiles move with it, the correlations and the width as a fraction of the range do not.
+        let factor = model.point_to(&EstimationPoint::from_array([1.0; 6]), patient).to_array();
+        for q in &mut summary.parameters {
+            let f = factor[q.axis.index()];
+            q.median *= f;
+            q.lo90 *= f;
+            q.hi90 *= f;
+        }
+    }
+    result.posterior = Some(summary);
+    result.sampling = Some(PosteriorSampling { noise, surrogate, discrepancy, diagnostics: sampled.diagnostics });
+    Ok(())
 }
 
 /// Keep the heart rate read from the period (`fixed`'s, at the model's scale) if the library's HR range holds it;
