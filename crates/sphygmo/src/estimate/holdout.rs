@@ -29,7 +29,8 @@
 //!   case's simulated features and the surrogates' prediction at its truth: the model-discrepancy term of the
 //!   likelihood.
 
-use super::inversion::{feature_values, EstimationError, Feature, Surrogates};
+use super::inversion::{observed_values, EstimationError, Feature, Observed, Surrogates};
+use crate::analysis::shape::beat_shape;
 use super::library::{run_point, Library, LibraryPhysics, LibraryPoint};
 use super::pulse::{estimate_from_pulse, PulseRequest};
 use super::selftest::SplitMix64;
@@ -507,7 +508,10 @@ pub fn discrepancy(
     for c in cases {
         let Some((_, beat)) = c.site_beats.iter().find(|(s, _)| s == site) else { continue };
         let Ok(f) = periodic_features(beat, c.dt_s, features) else { continue };
-        let simulated = feature_values(surrogates.features(), &f)?;
+        // The shape's features from the same periodic beat; a feature the case cannot give (a velocity: the cases
+        // keep pressure only, or no notch) leaves the case out of the calibration rather than stopping it.
+        let observed = Observed { pressure: Some(f), shape: beat_shape(beat).ok(), velocity: None };
+        let Ok(simulated) = observed_values(surrogates.features(), &observed) else { continue };
         let Ok(predicted) = surrogates.predict(&c.truth) else { continue };
         for i in 0..n {
             let rel = (simulated[i] - predicted[i]) / simulated[i];
