@@ -37,6 +37,7 @@ use super::inversion::{checked_inputs, EstimationError, Feature, Surrogates};
 use super::posterior::Posterior;
 use super::selftest::SplitMix64;
 use super::space::{Axis, EstimationPoint, ParameterSpace};
+use rayon::prelude::*;
 
 /// The stretch move's scale a (Goodman and Weare's, and emcee's, default).
 pub const STRETCH: f64 = 2.0;
@@ -153,7 +154,7 @@ impl Default for SamplerOptions {
             thin: 1,
             seed: 1,
             start_radius: 0.01,
-            prior_draws: 4000,
+            prior_draws: 2000,
         }
     }
 }
@@ -222,7 +223,7 @@ impl EnsembleChain {
 /// where it is not defined, outside the cube included) by the stretch move, the walkers starting in a ball around
 /// `start` (module doc).
 pub fn sample_ensemble(
-    mut log_density: impl FnMut(&[f64]) -> f64,
+    log_density: impl Fn(&[f64]) -> f64 + Sync,
     start: &[f64],
     options: &SamplerOptions,
 ) -> Result<EnsembleChain, SamplerError> {
@@ -289,16 +290,17 @@ pub fn sample_ensemble(
     }
     if options.prior_draws > 0 {
         // Importance resampling from the uniform prior for every walker but the first, which stays at the start
-        // point's ball (so the mode the minimizer found is always held).
-        let mut draws: Vec<(Vec<f64>, f64)> = Vec::with_capacity(options.prior_draws);
-        for _ in 0..options.prior_draws {
-            let x: Vec<f64> = (0..d).map(|_| rng.uniform()).collect();
-            let lp = finite(log_density(&x));
-            evaluations += 1;
-            if lp > f64::NEG_INFINITY {
-                draws.push((x, lp));
-            }
-        }
+        // point's ball (so the mode the minimizer found is always held). The draws are made in order from the one
+        // seeded stream and evaluated in parallel: the result does not depend on the threads.
+        let xs: Vec<f64> = (0..options.prior_draws * d).map(|_| rng.uniform()).collect();
+        let lps: Vec<f64> = xs.par_chunks(d).map(|x| finite(log_density(x))).collect();
+        evaluations += options.prior_draws;
+        let draws: Vec<(Vec<f64>, f64)> = xs
+            .chunks(d)
+            .zip(lps)
+            .filter(|(_, lp)| *lp > f64::NEG_INFINITY)
+            .map(|(x, lp)| (x.to_vec(), lp))
+            .collect();
         let top = draws.iter().fold(f64::NEG_INFINITY, |m, (_, lp)| m.max(*lp));
         let mut weights: Vec<f64> = draws.iter().map(|(_, lp)| (lp - top).exp()).collect();
         for k in 1..walkers {
@@ -322,25 +324,38 @@ pub fn sample_ensemble(
     }
 
     let half = walkers / 2;
-    let mut proposal = vec![0.0; d];
+    // One half's proposals are made in order from the seeded stream, their densities evaluated in parallel (each
+    // walker of a half moves along the other half, so they are independent), then accepted in order.
+    let mut proposals = vec![0.0; half * d];
+    let mut stretches = vec![0.0; half];
+    let mut proposed_logp = vec![0.0; half];
     let mut chain = Vec::with_capacity(options.steps * walkers * d);
     let (mut accepted, mut proposed) = (0usize, 0usize);
     for step in 0..options.burn_in + options.steps {
         for h in 0..2 {
             let (active, other) = if h == 0 { (0, half) } else { (half, 0) };
-            for k in active..active + half {
+            for m in 0..half {
+                let k = active + m;
                 let j = other + ((rng.uniform() * half as f64) as usize).min(half - 1);
                 let z = ((STRETCH - 1.0) * rng.uniform() + 1.0).powi(2) / STRETCH;
+                stretches[m] = z;
                 for i in 0..d {
                     let xj = positions[j * d + i];
-                    proposal[i] = xj + z * (positions[k * d + i] - xj);
+                    proposals[m * d + i] = xj + z * (positions[k * d + i] - xj);
                 }
-                let lp = finite(log_density(&proposal));
-                evaluations += 1;
-                proposed += 1;
-                let log_ratio = (d as f64 - 1.0) * z.ln() + lp - logp[k];
+            }
+            proposals
+                .par_chunks(d)
+                .zip(proposed_logp.par_iter_mut())
+                .for_each(|(x, lp)| *lp = finite(log_density(x)));
+            evaluations += half;
+            proposed += half;
+            for m in 0..half {
+                let k = active + m;
+                let lp = proposed_logp[m];
+                let log_ratio = (d as f64 - 1.0) * stretches[m].ln() + lp - logp[k];
                 if lp > f64::NEG_INFINITY && (1.0 - rng.uniform()).ln() < log_ratio {
-                    positions[k * d..(k + 1) * d].copy_from_slice(&proposal);
+                    positions[k * d..(k + 1) * d].copy_from_slice(&proposals[m * d..(m + 1) * d]);
                     logp[k] = lp;
                     accepted += 1;
                 }
@@ -485,7 +500,7 @@ pub fn sample_posterior(
 /// point x into `out` (in `features` order) and says whether it could.
 #[allow(clippy::too_many_arguments)]
 pub fn sample_posterior_of(
-    model: impl Fn(&[f64; 6], &mut [f64]) -> bool,
+    model: impl Fn(&[f64; 6], &mut [f64]) -> bool + Sync,
     space: &ParameterSpace,
     features: &[Feature],
     measured: &[f64],
@@ -510,11 +525,13 @@ pub fn sample_posterior_of(
         }
         x
     };
-    let mut scratch = vec![0.0; features.len()];
     let log_density = |y: &[f64]| -> f64 {
         if y.iter().any(|v| !(0.0..=1.0).contains(v)) {
             return f64::NEG_INFINITY;
         }
+        // A buffer per evaluation: the evaluations run in parallel (six numbers, against a Shepard evaluation's
+        // tens of microseconds).
+        let mut scratch = vec![0.0; features.len()];
         if model(&full(y), &mut scratch) {
             likelihood.log_density(&scratch, measured)
         } else {
@@ -642,7 +659,7 @@ mod tests {
     }
 
     impl Linear {
-        fn model(&self) -> impl Fn(&[f64; 6], &mut [f64]) -> bool + '_ {
+        fn model(&self) -> impl Fn(&[f64; 6], &mut [f64]) -> bool + Sync + '_ {
             move |x, out| {
                 for (i, o) in out.iter_mut().enumerate() {
                     let r: f64 = self.free.iter().zip(&self.jacobian[i]).map(|(&k, j)| j * x[k]).sum();
