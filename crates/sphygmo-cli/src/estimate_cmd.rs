@@ -668,7 +668,16 @@ mod tests {
     #[test]
     fn features_accept_the_shape_and_velocity_names_and_groups() {
         fn args(list: &[&str]) -> EstimationArgs {
-            EstimationArgs { features: list.iter().map(|s| s.to_string()).collect(), starts: 6, nq: None, nw: None }
+            EstimationArgs {
+                features: list.iter().map(|s| s.to_string()).collect(),
+                starts: 6,
+                nq: None,
+                nw: None,
+                free_hr: false,
+                no_intervals: false,
+                sampler_steps: 2000,
+                sampler_seed: 1,
+            }
         }
         let f = args(&["mean", "harmonic2_re", "peak_velocity"]).features().unwrap();
         assert_eq!(f, vec![Feature::Mean, Feature::HarmonicRe(2), Feature::PeakVelocity]);
