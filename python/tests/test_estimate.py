@@ -39,7 +39,18 @@ def test_the_estimate_equals_the_clis(library, standard_py, sphygmo_bin, tmp_pat
         ).stdout
     )
     py = sphygmo.estimate(library, pulse, time=time, site="radial", fix={"cvp": 5})
-    assert py["parameters"] == cli["parameters"]
+    # The point estimate to the digit; the posterior's quantiles to its Monte-Carlo precision: the CLI under test is
+    # a debug build and the package a release one, whose last bits differ (LLVM lowers `powi` by opt level), and a
+    # chain of 54 000 steps carries a last-bit difference into a different, equally valid, sample.
+    assert py["parameters"].keys() == cli["parameters"].keys()
+    for name, p in py["parameters"].items():
+        c = cli["parameters"][name]
+        assert {k: p[k] for k in ("value", "unit", "fixed")} == {k: c[k] for k in ("value", "unit", "fixed")}, name
+        assert p.get("verdict") == c.get("verdict"), name
+        if "median" in p:
+            span = max(c["hi90"] - c["lo90"], 1e-9 * abs(c["median"]))
+            for q in ("median", "lo90", "hi90"):
+                assert abs(p[q] - c[q]) <= 0.05 * span + 1e-9 * abs(c[q]), (name, q, p[q], c[q])
     assert py["parameters"]["cvp"] == {"value": 5.0, "unit": "mmHg", "fixed": True}
     assert py["features"] == cli["features"]
     assert py["misfit"] == cli["misfit"] and py["library_runs"] == cli["library_runs"] == 31
