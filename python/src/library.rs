@@ -301,7 +301,7 @@ pub fn estimate(
         .iter()
         .zip(measured)
         .zip(&estimate.predicted)
-        .map(|((f, m), p)| json!({"feature": f.name(), "measured": m, "surrogate": p}))
+        .map(|((f, m), p)| json!({"site": r.site, "feature": f.name(), "measured": m, "surrogate": p}))
         .collect();
     Ok(json!({
         "site": r.site,
