@@ -8,6 +8,7 @@ use crate::estimate_cmd::axis_flag;
 use crate::selftest_cmd::{clinical_json, opt, SelftestArgs, TruthArg};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
 use sphygmo::estimate::holdout::{
     estimate_case, summarize, CaseMaker, HoldoutOptions, HoldoutResult, Truth, FULL_TRUTH_PV_RANGE_MMHG,
     MAX_DRAWS_PER_CASE, RECORD_BEATS,
@@ -21,7 +22,6 @@ use sphygmo::network::Network;
 use sphygmo::solver::Parameters;
 use std::fmt::Write as _;
 use std::process::ExitCode;
-use rayon::prelude::*;
 use std::time::Instant;
 
 /// The thesis's table for this condition (its numbers: `THESIS_RESULTS` in `sphygmo::estimate::selftest`, read
@@ -49,7 +49,9 @@ pub fn run(
     // The hold-out modes read one site's pulse, as `estimate --waveform` does.
     let site = match args.site.as_slice() {
         [one] => one.clone(),
-        _ => bail!("the hold-out modes (--truth full, --noise-percent, --drift-mmhg, --perturb-others) read one --site"),
+        _ => {
+            bail!("the hold-out modes (--truth full, --noise-percent, --drift-mmhg, --perturb-others) read one --site")
+        }
     };
     let truth = match args.truth {
         TruthArg::Reduced => Truth::Reduced,
@@ -99,9 +101,11 @@ pub fn run(
         scaling: None,
         shepard: args.common.shepard(),
         inversion: args.common.inversion()?,
-        posterior: args
-            .common
-            .posterior(crate::library_cmd::load_discrepancy(&args.library, library, &[(&site, &features)])?)?,
+        posterior: args.common.posterior(crate::library_cmd::load_discrepancy(
+            &args.library,
+            library,
+            &[(&site, &features)],
+        )?)?,
         hr_from_period: !args.common.free_hr,
     };
     let bar = ProgressBar::new(count as u64);
@@ -116,9 +120,8 @@ pub fn run(
                     Some(c) => maker.reduced_case_at(i, &c[i].label, c[i].truth),
                     None => maker.case(i),
                 };
-                let r = made
-                    .map(|c| estimate_case(library, &request, &fixed, &options, i, c))
-                    .map_err(|e| e.to_string());
+                let r =
+                    made.map(|c| estimate_case(library, &request, &fixed, &options, i, c)).map_err(|e| e.to_string());
                 bar.inc(1);
                 (i, r)
             })
@@ -224,7 +227,8 @@ pub fn run(
         },
     );
     if let Some(p) = library.header.perturb_others {
-        let _ = writeln!(s, "library built with the other parameters within ±{} % (seed {})", 100.0 * p.fraction, p.seed);
+        let _ =
+            writeln!(s, "library built with the other parameters within ±{} % (seed {})", 100.0 * p.fraction, p.seed);
     }
     let _ = writeln!(s, "errors |estimated − true| / range (P1 HR, P2 Elv,max, P3 EDV, P4 Ω, P5 CVP, P6 SVR):");
     let _ = write!(s, "{:>6} ", "case");
@@ -281,7 +285,11 @@ pub fn run(
         }
         let _ = writeln!(s);
     };
-    let _ = writeln!(s, "{:<44} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}", "mean over cases", "HR", "Elv", "EDV", "Ω", "CVP", "SVR");
+    let _ = writeln!(
+        s,
+        "{:<44} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}",
+        "mean over cases", "HR", "Elv", "EDV", "Ω", "CVP", "SVR"
+    );
     row(&mut s, "|estimated − true| / range", summary.mean_errors);
     if summary.mean_median_errors.iter().any(Option::is_some) {
         row(&mut s, "|posterior median − true| / range", summary.mean_median_errors);
@@ -297,7 +305,11 @@ pub fn run(
         row(&mut s, "90 % interval coverage", summary.coverage90);
         row(&mut s, "90 % interval median width / range", summary.median_width90);
     } else {
-        let _ = writeln!(s, "{:<44} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}", "90 % interval coverage", "–", "–", "–", "–", "–", "–");
+        let _ = writeln!(
+            s,
+            "{:<44} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}",
+            "90 % interval coverage", "–", "–", "–", "–", "–", "–"
+        );
         let _ = writeln!(s, "(the estimates carry no posterior: no intervals to cover)");
     }
     let failed = results.iter().filter(|r| r.estimate.is_none()).count();

@@ -352,7 +352,8 @@ fn calibrate(args: CalibrateArgs) -> Result<ExitCode> {
     let surrogates: Vec<(String, &Surrogates)> = built.iter().map(|(s, x)| (s.clone(), x)).collect();
     let started = Instant::now();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads).build()?;
-    let d = pool.install(|| holdout_discrepancy(&net, &library, &surrogates, args.cases, args.perturb_others, args.seed))?;
+    let d =
+        pool.install(|| holdout_discrepancy(&net, &library, &surrogates, args.cases, args.perturb_others, args.seed))?;
     let path = args.library.join(sphygmo_store::DISCREPANCY_FILE);
     sphygmo_store::write_atomic(&path, serde_json::to_string_pretty(&d)?.as_bytes())?;
     println!(

@@ -109,7 +109,10 @@ pub enum TruthArg {
 impl SelftestArgs {
     /// Whether the hold-out path runs (any of the new modes): cases estimated from a record as `estimate` does.
     fn holdout(&self) -> bool {
-        self.truth == TruthArg::Full || self.noise_percent != 0.0 || self.drift_mmhg != 0.0 || self.perturb_others != 0.0
+        self.truth == TruthArg::Full
+            || self.noise_percent != 0.0
+            || self.drift_mmhg != 0.0
+            || self.perturb_others != 0.0
     }
 }
 

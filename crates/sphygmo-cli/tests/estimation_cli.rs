@@ -162,7 +162,8 @@ fn estimate_and_selftest_run_on_a_library_and_report_clearly() {
             assert!(p.get("median").is_none() && p.get("verdict").is_none(), "{name}: {p}");
             continue;
         }
-        let (lo, median, hi) = (p["lo90"].as_f64().unwrap(), p["median"].as_f64().unwrap(), p["hi90"].as_f64().unwrap());
+        let (lo, median, hi) =
+            (p["lo90"].as_f64().unwrap(), p["median"].as_f64().unwrap(), p["hi90"].as_f64().unwrap());
         assert!(lo <= median && median <= hi && lo < hi, "{name}: {p}");
         let verdict = p["verdict"].as_str().unwrap();
         assert!(["determined", "weakly_determined", "not_determined"].contains(&verdict), "{name}: {p}");
@@ -340,7 +341,10 @@ fn estimate_refuses_wrong_units_and_warns_on_untrustworthy_estimates() {
 
     // The clean pulse: matched at the centre, no warning, so --strict exits 0; the JSON keeps its shape. (The
     // check is skipped: the quadratic test model is not the model the check re-runs.)
-    let (out, err) = estimate_exits(&["--library", l, "--waveform", &clean, "--json", "--strict", "--no-check", "--no-intervals"], 0);
+    let (out, err) = estimate_exits(
+        &["--library", l, "--waveform", &clean, "--json", "--strict", "--no-check", "--no-intervals"],
+        0,
+    );
     assert!(!err.contains("warning"), "{err}");
     assert_eq!(warning_kinds(&out), Vec::<String>::new());
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
@@ -415,11 +419,17 @@ fn estimate_refuses_wrong_units_and_warns_on_untrustworthy_estimates() {
         },
         false,
     );
-    let (out, err) = estimate_exits(&["--library", l, "--waveform", &noise, "--json", "--strict", "--no-check", "--no-intervals"], 2);
+    let (out, err) = estimate_exits(
+        &["--library", l, "--waveform", &noise, "--json", "--strict", "--no-check", "--no-intervals"],
+        2,
+    );
     assert!(warning_kinds(&out).contains(&"dissimilar_beats".to_string()), "{out}");
     assert!(err.contains("do not look alike"), "{err}");
     let irregular = pulse_csv(&dir, "irregular.csv", 1.0, |p, _| p, true);
-    let (out, err) = estimate_exits(&["--library", l, "--waveform", &irregular, "--json", "--strict", "--no-check", "--no-intervals"], 2);
+    let (out, err) = estimate_exits(
+        &["--library", l, "--waveform", &irregular, "--json", "--strict", "--no-check", "--no-intervals"],
+        2,
+    );
     assert!(warning_kinds(&out).contains(&"irregular_beats".to_string()), "{out}");
     assert!(err.contains("coefficient of variation"), "{err}");
 
@@ -427,7 +437,10 @@ fn estimate_refuses_wrong_units_and_warns_on_untrustworthy_estimates() {
     std::fs::remove_file(lib.join("runs").join("point-0007.json")).unwrap();
     let (_, err) = estimate_exits(&["--library", l, "--waveform", &clean, "--no-check"], 0);
     assert!(err.contains("the library is incomplete: of its 200 points, 1 have no run (points 7)"), "{err}");
-    let (out, _) = estimate_exits(&["--library", l, "--waveform", &clean, "--json", "--strict", "--no-check", "--no-intervals"], 2);
+    let (out, _) = estimate_exits(
+        &["--library", l, "--waveform", &clean, "--json", "--strict", "--no-check", "--no-intervals"],
+        2,
+    );
     assert_eq!(warning_kinds(&out), vec!["incomplete_library".to_string()]);
     let help = sphygmo(&["estimate", "--help"]);
     assert!(text(&help).0.contains("--strict") && text(&help).0.contains("code 2"), "{}", text(&help).0);
@@ -482,7 +495,8 @@ fn estimate_names_underdetermined_fits_repeated_fixes_small_pulses_and_ambiguous
 
     // A pulse pressure of 0.45 mmHg: warned.
     let flat = pulse_csv(&dir, "flat.csv", 1.0, |p, _| 90.0 + (p - 80.0) * 0.45 / 40.0, false);
-    let (out, err) = estimate_exits(&["--library", l, "--waveform", &flat, "--json", "--strict", "--no-check", "--no-intervals"], 2);
+    let (out, err) =
+        estimate_exits(&["--library", l, "--waveform", &flat, "--json", "--strict", "--no-check", "--no-intervals"], 2);
     assert!(warning_kinds(&out).contains(&"small_pulse_pressure".to_string()), "{out}");
     assert!(err.contains("implausibly small for an arterial pulse"), "{err}");
 

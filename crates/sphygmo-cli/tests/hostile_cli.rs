@@ -157,7 +157,8 @@ fn holdout_noise_drift_and_perturbation_outside_their_ranges_are_refused() {
         assert!(e.contains(needle), "{args:?}: expected `{needle}` in: {e}");
     };
     let lib = ["selftest", "--library", "/nonexistent"];
-    let with = |extra: &[&'static str]| -> Vec<&'static str> { lib.iter().copied().chain(extra.iter().copied()).collect() };
+    let with =
+        |extra: &[&'static str]| -> Vec<&'static str> { lib.iter().copied().chain(extra.iter().copied()).collect() };
     usage(&with(&["--noise-percent=-1"]), "the noise (% of the pulse pressure) must be a finite number in [0, 50]");
     usage(&with(&["--noise-percent", "NaN"]), "must be a finite number in [0, 50], got NaN");
     usage(&with(&["--noise-percent", "lots"]), "`lots` is not a number");

@@ -408,11 +408,18 @@ fn a_library_built_with_the_other_parameters_perturbed_records_it_and_refuses_an
     let header: serde_json::Value = serde_json::from_slice(&fs::read(dir.join("library.json")).unwrap()).unwrap();
     assert_eq!(header["perturb_others"], serde_json::json!({"fraction": 0.1, "seed": 7}), "{header}");
     let o = sphygmo(&["library", "show", dir.to_str().unwrap()]);
-    assert!(stdout(&o).contains("other parameters: each run's drawn within ±10 % of nominal (seed 7"), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains("other parameters: each run's drawn within ±10 % of nominal (seed 7"),
+        "{}",
+        stdout(&o)
+    );
     let runs = run_files(&dir).len();
     for extra in [&["--perturb-others", "0.2", "--perturb-seed", "7"][..], &["--perturb-others", "0.1"][..], &[][..]] {
         let err = failed_with(&build(&dir, 2, extra), 1);
-        assert!(err.contains("cannot resume") && err.contains("perturbation of the other parameters"), "{extra:?}: {err}");
+        assert!(
+            err.contains("cannot resume") && err.contains("perturbation of the other parameters"),
+            "{extra:?}: {err}"
+        );
         assert_eq!(run_files(&dir).len(), runs, "{extra:?}: nothing run");
     }
 }

@@ -256,11 +256,18 @@ pub fn discrepancy_for(
     if !path.exists() {
         return Ok((None, None));
     }
-    let text = std::fs::read_to_string(&path).map_err(|source| StoreError::Io { action: "read", path: path.clone(), source })?;
-    let d: sphygmo::estimate::holdout::Discrepancy = serde_json::from_str(&text)
-        .map_err(|source| StoreError::CorruptDiscrepancy { path: path.clone(), source })?;
+    let text = std::fs::read_to_string(&path).map_err(|source| StoreError::Io {
+        action: "read",
+        path: path.clone(),
+        source,
+    })?;
+    let d: sphygmo::estimate::holdout::Discrepancy =
+        serde_json::from_str(&text).map_err(|source| StoreError::CorruptDiscrepancy { path: path.clone(), source })?;
     if let Some(why) = d.stale_for(library) {
-        let note = format!("{} is not this library's ({why}): not used; run `sphygmo library calibrate` again", path.display());
+        let note = format!(
+            "{} is not this library's ({why}): not used; run `sphygmo library calibrate` again",
+            path.display()
+        );
         return Ok((None, Some(note)));
     }
     let mut all = Vec::new();

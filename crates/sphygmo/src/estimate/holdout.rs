@@ -30,7 +30,6 @@
 //!   likelihood.
 
 use super::inversion::{observed_values, EstimationError, Feature, Observed, Surrogates};
-use crate::analysis::shape::beat_shape;
 use super::library::{run_point, Library, LibraryPhysics, LibraryPoint};
 use super::pulse::{estimate_from_pulse, PulseRequest};
 use super::selftest::SplitMix64;
@@ -38,6 +37,7 @@ use super::space::{
     evaluate, set_estimation_parameter, Axis, EstimationPoint, Outcome, ParameterSpace, ScreeningCriteria,
 };
 use crate::analysis::features::{periodic_features, FeatureOptions};
+use crate::analysis::shape::beat_shape;
 use crate::lumped::{LumpedModel, LumpedOptions};
 use crate::network::Network;
 use crate::simulation::Simulation;
@@ -126,13 +126,7 @@ pub fn perturb_others(base: &Parameters, fraction: f64, rng: &mut SplitMix64) ->
 /// `beat` (mmHg, one period sampled every `dt` s from the beat's start) tiled into `beats` beats, plus Gaussian
 /// white noise of standard deviation `noise_percent` % of the beat's pulse pressure per sample and a baseline
 /// rising linearly from 0 to `drift_mmhg` over the record.
-pub fn noisy_record(
-    beat: &[f64],
-    beats: usize,
-    noise_percent: f64,
-    drift_mmhg: f64,
-    rng: &mut SplitMix64,
-) -> Vec<f64> {
+pub fn noisy_record(beat: &[f64], beats: usize, noise_percent: f64, drift_mmhg: f64, rng: &mut SplitMix64) -> Vec<f64> {
     let (lo, hi) = beat.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
     let sd = 0.01 * noise_percent * (hi - lo);
     let n = beat.len() * beats;
@@ -256,7 +250,12 @@ impl CaseMaker<'_> {
 
     /// A reduced-model case at a given truth (e.g. one of Table 4.7's, used as printed: not screened), the other
     /// parameters perturbed as the options say, seeded by `index`.
-    pub fn reduced_case_at(&self, index: usize, label: &str, point: EstimationPoint) -> Result<HoldoutCase, HoldoutError> {
+    pub fn reduced_case_at(
+        &self,
+        index: usize,
+        label: &str,
+        point: EstimationPoint,
+    ) -> Result<HoldoutCase, HoldoutError> {
         let mut rng = stream_rng(self.options.seed, index as u64, 1);
         let base = if self.options.perturb_others > 0.0 {
             perturb_others(self.base, self.options.perturb_others, &mut rng)
@@ -635,7 +634,13 @@ pub fn holdout_discrepancy(
         space: library.header.space(),
         criteria,
         site: surrogates.first().map_or_else(|| "radial".to_string(), |(s, _)| s.clone()),
-        options: HoldoutOptions { truth: Truth::Full, noise_percent: 0.0, drift_mmhg: 0.0, perturb_others: fraction, seed },
+        options: HoldoutOptions {
+            truth: Truth::Full,
+            noise_percent: 0.0,
+            drift_mmhg: 0.0,
+            perturb_others: fraction,
+            seed,
+        },
     };
     let made: Vec<HoldoutCase> = (0..cases).into_par_iter().filter_map(|i| maker.case(i).ok()).collect();
     let mut sites = Vec::new();

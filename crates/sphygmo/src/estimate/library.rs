@@ -568,7 +568,11 @@ impl LibraryHeader {
         let perturbation = |p: &Option<OthersPerturbation>| {
             p.map_or("none".to_string(), |p| format!("fraction {}, seed {}", p.fraction, p.seed))
         };
-        differ("perturbation of the other parameters", perturbation(&self.perturb_others), perturbation(&other.perturb_others))?;
+        differ(
+            "perturbation of the other parameters",
+            perturbation(&self.perturb_others),
+            perturbation(&other.perturb_others),
+        )?;
         differ("point set", format!("{} points", self.points.len()), format!("{} points", other.points.len()))?;
         if self.points != other.points {
             return Err(LibraryError::Mismatch {
@@ -955,7 +959,8 @@ mod tests {
         let net = standard_case();
         let space = ParameterSpace::thesis();
         let pts = vec![LibraryPoint { index: 5, point: space.grid(4).unwrap().point(5) }];
-        let h = LibraryHeader::new(&net, fast(), &space, 4, ScreeningCriteria::default(), &FeatureOptions::default(), pts);
+        let h =
+            LibraryHeader::new(&net, fast(), &space, 4, ScreeningCriteria::default(), &FeatureOptions::default(), pts);
         let text = serde_json::to_string(&h).unwrap();
         assert!(!text.contains("perturb_others"), "{text}");
         let back: LibraryHeader = serde_json::from_str(&text).unwrap();

@@ -295,12 +295,8 @@ pub fn sample_ensemble(
         let xs: Vec<f64> = (0..options.prior_draws * d).map(|_| rng.uniform()).collect();
         let lps: Vec<f64> = xs.par_chunks(d).map(|x| finite(log_density(x))).collect();
         evaluations += options.prior_draws;
-        let draws: Vec<(Vec<f64>, f64)> = xs
-            .chunks(d)
-            .zip(lps)
-            .filter(|(_, lp)| *lp > f64::NEG_INFINITY)
-            .map(|(x, lp)| (x.to_vec(), lp))
-            .collect();
+        let draws: Vec<(Vec<f64>, f64)> =
+            xs.chunks(d).zip(lps).filter(|(_, lp)| *lp > f64::NEG_INFINITY).map(|(x, lp)| (x.to_vec(), lp)).collect();
         let top = draws.iter().fold(f64::NEG_INFINITY, |m, (_, lp)| m.max(*lp));
         let mut weights: Vec<f64> = draws.iter().map(|(_, lp)| (lp - top).exp()).collect();
         for k in 1..walkers {
@@ -344,10 +340,7 @@ pub fn sample_ensemble(
                     proposals[m * d + i] = xj + z * (positions[k * d + i] - xj);
                 }
             }
-            proposals
-                .par_chunks(d)
-                .zip(proposed_logp.par_iter_mut())
-                .for_each(|(x, lp)| *lp = finite(log_density(x)));
+            proposals.par_chunks(d).zip(proposed_logp.par_iter_mut()).for_each(|(x, lp)| *lp = finite(log_density(x)));
             evaluations += half;
             proposed += half;
             for m in 0..half {

@@ -34,8 +34,8 @@
 //! ([`crate::estimate::Axis::unit`]; E_lv,max in dyn/cm⁵).
 
 use super::inversion::{
-    assess, feature_values, invert, library_completeness, observed_values, Estimate, EstimationError, EstimationWarning, Feature,
-    InversionOptions, Observable, Observed, Scaling, SignalKind, Surrogates,
+    assess, feature_values, invert, library_completeness, observed_values, Estimate, EstimationError,
+    EstimationWarning, Feature, InversionOptions, Observable, Observed, Scaling, SignalKind, Surrogates,
 };
 use super::library::Library;
 use super::mcmc::{sample_posterior, Likelihood, SamplerDiagnostics, SamplerOptions};
